@@ -1,0 +1,43 @@
+//! `tilth` — the command line. Parses arguments with clap and calls the libraries; nothing else.
+//!
+//! Exit codes: 0 success, 2 bad input (the message names the field / column and the allowed
+//! range), 3 a simulation stopped by a diagnosis, 1 anything else.
+
+mod bench_cli;
+mod doe_cli;
+mod error;
+mod geometry_cli;
+
+use clap::{Parser, Subcommand};
+
+/// DEM simulation of wet clay soil cut by tillage tools, and calibration of its parameters by
+/// designed experiments.
+#[derive(Parser)]
+#[command(name = "tilth", version, about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Designed experiments: make designs, analyse responses, solve a fitted model for a target.
+    Doe(doe_cli::DoeArgs),
+    /// Standard performance cases; prints particle-steps per second.
+    Bench(bench_cli::BenchArgs),
+    /// Tool geometry: generate and export the rotary tiller and other tools.
+    Geometry(geometry_cli::GeometryArgs),
+}
+
+fn main() {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Doe(args) => doe_cli::run(args),
+        Command::Bench(args) => bench_cli::run(args),
+        Command::Geometry(args) => geometry_cli::run(args),
+    };
+    if let Err(err) = result {
+        eprintln!("error: {err:#}");
+        std::process::exit(error::exit_code(&err));
+    }
+}
