@@ -1,0 +1,9 @@
+//! A tillage study (SPEC §5–6): scenario files, validated; later the soil bed, zones, sensors,
+//! outputs and the run loop. Knows the engine and the geometry, not the command line.
+
+pub mod patch;
+pub mod scenario;
+pub mod shipped;
+mod validate;
+
+pub use scenario::{FieldError, Scenario, ScenarioError};

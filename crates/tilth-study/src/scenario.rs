@@ -1,0 +1,488 @@
+//! The scenario file: what a user writes to describe one tillage simulation (SPEC §1, §5, §6, §8).
+//!
+//! A scenario is TOML. Parsing rejects unknown keys and wrong types (serde `deny_unknown_fields`);
+//! [`Scenario::validate`] then checks every value against its allowed range and collects *all*
+//! problems, each naming the dotted field, the value and the allowed range, so that a user fixes a
+//! file in one pass. Units are SI throughout (m, kg, s, Pa, J/m², J/m³, rad/s).
+
+use std::collections::BTreeMap;
+use std::fmt;
+
+use serde::{Deserialize, Serialize};
+
+/// One problem with one field.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FieldError {
+    /// Dotted path of the field, e.g. `interactions.soil-soil.restitution`.
+    pub field: String,
+    /// The offending value as written.
+    pub value: String,
+    /// What is allowed, e.g. `(0, 1]`.
+    pub allowed: String,
+}
+
+impl fmt::Display for FieldError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "{} = {}: allowed {}",
+            self.field, self.value, self.allowed
+        )
+    }
+}
+
+/// Why a scenario could not be loaded.
+#[derive(Debug, thiserror::Error)]
+pub enum ScenarioError {
+    /// The TOML is malformed, has an unknown key or a value of the wrong type.
+    #[error("{origin}: {message}")]
+    Parse { origin: String, message: String },
+    /// Values out of their allowed ranges (all of them, in file order of discovery).
+    #[error("{origin}: {} invalid field(s):\n  {}", .errors.len(), .errors.iter().map(|e| e.to_string()).collect::<Vec<_>>().join("\n  "))]
+    Invalid {
+        origin: String,
+        errors: Vec<FieldError>,
+    },
+}
+
+/// A complete scenario.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scenario {
+    /// Short name, used in output file names.
+    pub name: String,
+    #[serde(default)]
+    pub description: String,
+    /// Seed of every random stream of the run (bed insertion, size distribution).
+    #[serde(default = "default_seed")]
+    pub seed: u64,
+    /// Worker threads; results are identical for the same thread count.
+    #[serde(default = "default_threads")]
+    pub threads: usize,
+    pub time: TimeSpec,
+    /// Gravity vector, m/s².
+    #[serde(default = "default_gravity")]
+    pub gravity: [f64; 3],
+    /// Materials by name.
+    pub materials: BTreeMap<String, MaterialSpec>,
+    /// Interactions by material pair, keyed `"a-b"` (order free; each unordered pair once).
+    pub interactions: BTreeMap<String, InteractionSpec>,
+    pub bin: BinSpec,
+    /// The soil bed (made by insertion and settling, or loaded from a saved bed).
+    #[serde(default)]
+    pub bed: Option<BedSpec>,
+    /// Explicitly placed particles (drop, collision, incline tests), in addition to or instead of a bed.
+    #[serde(default)]
+    pub particles: Vec<ParticleSpec>,
+    /// Tools (moving geometry).
+    #[serde(default)]
+    pub tools: Vec<ToolSpec>,
+    #[serde(default)]
+    pub zones: ZonesSpec,
+    #[serde(default)]
+    pub sensors: SensorsSpec,
+    #[serde(default)]
+    pub output: OutputSpec,
+    #[serde(default)]
+    pub safety: SafetySpec,
+}
+
+fn default_seed() -> u64 {
+    1
+}
+fn default_threads() -> usize {
+    1
+}
+fn default_gravity() -> [f64; 3] {
+    [0.0, 0.0, -9.81]
+}
+
+/// Time stepping and output cadence.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TimeSpec {
+    /// Time step as a fraction of the Rayleigh step of the smallest particle, (0, 1] (paper: 0.05).
+    pub step_fraction: f64,
+    /// Simulated duration, s.
+    pub duration: f64,
+    /// Interval between saved time-series rows and frames, s (paper: 0.05).
+    pub save_interval: f64,
+    /// Interval between checkpoints, s (default: only at the end).
+    #[serde(default)]
+    pub checkpoint_interval: Option<f64>,
+}
+
+/// A bulk material (SPEC §2).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MaterialSpec {
+    /// Solid density ρ, kg/m³.
+    pub density: f64,
+    /// Poisson's ratio ν.
+    pub poisson: f64,
+    /// Shear modulus G, Pa.
+    pub shear_modulus: f64,
+}
+
+/// Normal elastic sub-model of an interaction.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum NormalKind {
+    #[default]
+    Hertz,
+    Jkr,
+}
+
+/// JKR variant (SPEC §3).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum JkrVariantSpec {
+    #[default]
+    Edem,
+    Hysteretic,
+}
+
+/// Contact-area definition of linear cohesion.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum CohesionAreaSpec {
+    #[default]
+    V1,
+    V2,
+}
+
+/// Rolling-resistance sub-model.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum RollingSpec {
+    None,
+    #[default]
+    Cdt,
+}
+
+/// The interaction of one material pair (SPEC §2 Table 2, §3).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct InteractionSpec {
+    /// Coefficient of restitution e, (0, 1].
+    pub restitution: f64,
+    /// Coefficient of static friction μs, ≥ 0.
+    pub static_friction: f64,
+    /// Coefficient of rolling friction μr, ≥ 0.
+    pub rolling_friction: f64,
+    #[serde(default)]
+    pub normal: NormalKind,
+    /// JKR surface energy γ, J/m² (with `normal = "jkr"`).
+    #[serde(default)]
+    pub surface_energy: Option<f64>,
+    #[serde(default)]
+    pub jkr_variant: JkrVariantSpec,
+    /// Linear cohesion energy density k, J/m³ (absent: no linear cohesion).
+    #[serde(default)]
+    pub cohesion_energy_density: Option<f64>,
+    #[serde(default)]
+    pub cohesion_area: CohesionAreaSpec,
+    #[serde(default)]
+    pub rolling: RollingSpec,
+}
+
+/// The soil bin and the simulation domain around it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BinSpec {
+    /// Inner size of the bin (x length, y width, z wall height), m.
+    pub size: [f64; 3],
+    /// Material of the floor and walls.
+    pub material: String,
+    /// Height of the simulation domain above the floor, m (room for the tool and thrown soil);
+    /// particles above it stop the run with a diagnosis. Default: 4 × the bin height.
+    #[serde(default)]
+    pub domain_height: Option<f64>,
+    /// Axes (`"x"`, `"y"`) that are periodic instead of walled: a slice of the bin one or two rotor
+    /// units wide, periodic across the rotor axis, is the natural reduced model (SPEC §4).
+    #[serde(default)]
+    pub periodic: Vec<String>,
+}
+
+/// Particle radius: fixed or a seeded distribution.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum RadiusSpec {
+    /// One radius, m.
+    Fixed(f64),
+    /// A distribution, m.
+    Distribution(RadiusDistribution),
+}
+
+/// A radius distribution, m.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "distribution", rename_all = "lowercase", deny_unknown_fields)]
+pub enum RadiusDistribution {
+    Uniform {
+        min: f64,
+        max: f64,
+    },
+    Normal {
+        mean: f64,
+        std_dev: f64,
+        min: f64,
+        max: f64,
+    },
+}
+
+impl RadiusSpec {
+    /// Smallest radius that can occur, m (sets the Rayleigh step).
+    pub fn min_radius(&self) -> f64 {
+        match *self {
+            RadiusSpec::Fixed(r) => r,
+            RadiusSpec::Distribution(RadiusDistribution::Uniform { min, .. }) => min,
+            RadiusSpec::Distribution(RadiusDistribution::Normal { min, .. }) => min,
+        }
+    }
+}
+
+/// The soil bed.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BedSpec {
+    pub material: String,
+    pub radius: RadiusSpec,
+    /// Target bulk density, kg/m³ (paper: 1150).
+    pub bulk_density: f64,
+    /// Bed height after trimming, m (paper: 0.2).
+    pub height: f64,
+    /// A saved bed to start from instead of making one (`tilth bed make`).
+    #[serde(default)]
+    pub file: Option<String>,
+    /// Settling time under gravity after insertion, s.
+    #[serde(default = "default_settle_time")]
+    pub settle_time: f64,
+}
+
+fn default_settle_time() -> f64 {
+    0.3
+}
+
+/// One explicitly placed particle.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ParticleSpec {
+    /// Centre, m.
+    pub position: [f64; 3],
+    /// Velocity, m/s.
+    #[serde(default)]
+    pub velocity: [f64; 3],
+    /// Angular velocity, rad/s.
+    #[serde(default)]
+    pub angular_velocity: [f64; 3],
+    /// Radius, m.
+    pub radius: f64,
+    pub material: String,
+}
+
+/// What a tool is made of.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum ToolShape {
+    /// The built-in parametric rotary tillage part (SPEC §4); `params` overrides its defaults.
+    RotaryTiller {
+        #[serde(default)]
+        params: toml::Table,
+    },
+    /// A triangle mesh from an STL file (ASCII or binary), scaled by `scale` (e.g. 0.001 for mm).
+    Stl {
+        file: String,
+        #[serde(default = "one")]
+        scale: f64,
+    },
+    /// A flat rectangular plate centred on the tool origin, normal along +z before rotation, m.
+    Plate { length: f64, width: f64 },
+    /// A closed box centred on the tool origin, m.
+    Box { size: [f64; 3] },
+}
+
+fn one() -> f64 {
+    1.0
+}
+
+/// A moving tool. (Unknown keys are refused by the flattened [`ToolShape`] variant: serde's
+/// `deny_unknown_fields` cannot sit on a struct with a flattened field.)
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ToolSpec {
+    pub name: String,
+    pub material: String,
+    /// World position of the tool frame's origin at t = 0 (for the rotary tiller: the rotor centre), m.
+    pub position: [f64; 3],
+    #[serde(flatten)]
+    pub shape: ToolShape,
+    /// Motion schedule; segments superpose (SPEC §4).
+    #[serde(default)]
+    pub motion: Vec<MotionSegmentSpec>,
+}
+
+/// One segment of a motion schedule, active for start ≤ t < end.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MotionSegmentSpec {
+    /// s
+    pub start: f64,
+    /// s
+    pub end: f64,
+    /// Linear velocity, m/s.
+    #[serde(default)]
+    pub velocity: [f64; 3],
+    /// Angular speed about `axis`, rad/s (right-hand rule).
+    #[serde(default)]
+    pub angular_velocity: f64,
+    /// Rotation axis direction (normalised on use).
+    #[serde(default = "default_axis")]
+    pub axis: [f64; 3],
+    /// A point of the rotation axis in the tool frame, m (travels with the translation).
+    #[serde(default)]
+    pub axis_point: [f64; 3],
+    /// Parts that follow a rotation (rotary tiller default: `["shaft", "holders", "blades"]`;
+    /// translations move every part).
+    #[serde(default)]
+    pub parts: Option<Vec<String>>,
+}
+
+fn default_axis() -> [f64; 3] {
+    [0.0, 1.0, 0.0]
+}
+
+/// Zones of origin and occupancy (SPEC §5).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ZonesSpec {
+    /// `"paper"`: left half of the bin (y ≥ mid-width), 3 layers × 3 slices along x, S1..S9;
+    /// `"none"`: no grid (boxes only).
+    #[serde(default = "default_layout")]
+    pub layout: String,
+    /// Extra zones as boxes (must not overlap each other or the grid).
+    #[serde(default, rename = "box")]
+    pub boxes: Vec<ZoneBoxSpec>,
+}
+
+impl Default for ZonesSpec {
+    fn default() -> Self {
+        ZonesSpec {
+            layout: default_layout(),
+            boxes: Vec::new(),
+        }
+    }
+}
+
+fn default_layout() -> String {
+    "paper".to_string()
+}
+
+/// An axis-aligned zone box, m.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ZoneBoxSpec {
+    pub name: String,
+    pub min: [f64; 3],
+    pub max: [f64; 3],
+}
+
+/// Sensor settings.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SensorsSpec {
+    /// Shell distance d for `shell_mass`: particles whose surface is within d of the tool, m.
+    #[serde(default = "default_shell")]
+    pub shell_distance: f64,
+}
+
+impl Default for SensorsSpec {
+    fn default() -> Self {
+        SensorsSpec {
+            shell_distance: default_shell(),
+        }
+    }
+}
+
+fn default_shell() -> f64 {
+    0.002
+}
+
+/// Output settings.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OutputSpec {
+    /// Write VTK XML frames and a `.pvd` collection at every save time.
+    #[serde(default = "yes")]
+    pub vtk: bool,
+    /// Times (s) of side-view PNG pictures (paper Fig. 7/8: 0.2, 0.7, 1.2, 1.4, 2.25, 3.5).
+    #[serde(default)]
+    pub pictures: Vec<f64>,
+    /// A slab of particle coordinates exported to CSV at the picture times (the paper's Geometry
+    /// Bin, 500 × 60 × 800 mm), m.
+    #[serde(default)]
+    pub slab: Option<ZoneBoxSpec>,
+}
+
+impl Default for OutputSpec {
+    fn default() -> Self {
+        OutputSpec {
+            vtk: true,
+            pictures: Vec::new(),
+            slab: None,
+        }
+    }
+}
+
+fn yes() -> bool {
+    true
+}
+
+/// Blow-up guards (SPEC §8).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SafetySpec {
+    /// Largest allowed overlap as a fraction of the smaller radius.
+    #[serde(default = "default_overlap")]
+    pub max_overlap_fraction: f64,
+}
+
+impl Default for SafetySpec {
+    fn default() -> Self {
+        SafetySpec {
+            max_overlap_fraction: default_overlap(),
+        }
+    }
+}
+
+fn default_overlap() -> f64 {
+    0.3
+}
+
+impl Scenario {
+    /// Parse and validate. `origin` names the source in messages (a path or `built-in NAME`).
+    pub fn from_toml_str(text: &str, origin: &str) -> Result<Scenario, ScenarioError> {
+        let scenario: Scenario = toml::from_str(text).map_err(|e| ScenarioError::Parse {
+            origin: origin.to_string(),
+            message: e.to_string(),
+        })?;
+        let errors = scenario.validate();
+        if errors.is_empty() {
+            Ok(scenario)
+        } else {
+            Err(ScenarioError::Invalid {
+                origin: origin.to_string(),
+                errors,
+            })
+        }
+    }
+
+    /// Every range problem in the scenario (empty when valid).
+    pub fn validate(&self) -> Vec<FieldError> {
+        crate::validate::scenario(self)
+    }
+
+    /// Names of the two materials of an interaction key `"a-b"`, if well formed.
+    pub fn interaction_pair(key: &str) -> Option<(&str, &str)> {
+        let (a, b) = key.split_once('-')?;
+        (!a.is_empty() && !b.is_empty()).then_some((a, b))
+    }
+}
