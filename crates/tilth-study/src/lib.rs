@@ -1,9 +1,12 @@
 //! A tillage study (SPEC §5–6): scenario files, validated; later the soil bed, zones, sensors,
 //! outputs and the run loop. Knows the engine and the geometry, not the command line.
 
+pub mod output;
 pub mod patch;
 pub mod scenario;
+pub mod sensors;
 pub mod shipped;
 mod validate;
+pub mod zones;
 
 pub use scenario::{FieldError, Scenario, ScenarioError};

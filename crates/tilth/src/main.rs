@@ -7,6 +7,7 @@ mod bench_cli;
 mod doe_cli;
 mod error;
 mod geometry_cli;
+mod scenario_cli;
 
 use clap::{Parser, Subcommand};
 
@@ -27,6 +28,8 @@ enum Command {
     Bench(bench_cli::BenchArgs),
     /// Tool geometry: generate and export the rotary tiller and other tools.
     Geometry(geometry_cli::GeometryArgs),
+    /// Shipped scenarios: list, show, check a scenario file.
+    Scenario(scenario_cli::ScenarioArgs),
 }
 
 fn main() {
@@ -35,6 +38,7 @@ fn main() {
         Command::Doe(args) => doe_cli::run(args),
         Command::Bench(args) => bench_cli::run(args),
         Command::Geometry(args) => geometry_cli::run(args),
+        Command::Scenario(args) => scenario_cli::run(args),
     };
     if let Err(err) = result {
         eprintln!("error: {err:#}");

@@ -1,0 +1,196 @@
+//! JKR adhesive elastic contact (Johnson, Kendall & Roberts 1971; SPEC §3; paper Eqs. 1–2;
+//! EDEM "Hertz-Mindlin with JKR"):
+//!
+//! δ = a²/R* − √(4πγa/E*),  F = 4E*a³/(3R*) − 4√(πγE*) a^{3/2}  (repulsive positive),
+//!
+//! with a the contact radius (m), γ the surface energy (J/m²). The attraction reaches out to the
+//! separation δc (`critical_separation`), where a = a_c = [(9πγR*²/(2E*))(3/4 − 1/√2)]^{1/3}.
+//! Every length scale is a power of R*: a_c ∝ R*^{2/3}, δc ∝ R*^{1/3}, so the constants are
+//! precomputed once per material pair and only a cube root remains per contact.
+//!
+//! Branches: with s = a (πγR*²/E*)^{-1/3}, δ(a) has its minimum at s³ = 0.25, and a_c
+//! (s³ ≈ 0.193) lies left of it, on the unstable branch. The law always uses the stable
+//! (largest) root a(δ), so just inside the cut-off (δ → −δc⁺) the force is F ≈ −1.83 πγR*
+//! (the stable root at −δc, s³ ≈ 0.32), and it jumps to 0 below −δc. F(a_c) = −1.5πγR* is the
+//! value EDEM quotes; the most tensile force on the stable branch is −3πγR* at s³ = 2.25.
+
+/// The JKR constants of one material pair (everything independent of R*).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Jkr {
+    /// Surface energy γ (J/m²).
+    pub surface_energy: f64,
+    /// Effective Young's modulus E* (Pa).
+    pub e_star: f64,
+    /// √(4πγ/E*) (m^{1/2}); p = R*·this in the quartic for √a.
+    sqrt_4pi_gamma_over_e: f64,
+    /// 4√(πγE*) (N m^{-3/2}), the adhesive force coefficient.
+    adhesion_coeff: f64,
+    /// a_c / R*^{2/3} = [(9πγ/(2E*))(3/4 − 1/√2)]^{1/3} (m^{1/3}).
+    ac_coeff: f64,
+    /// δc / R*^{1/3} = √(4πγ·ac_coeff/E*) − ac_coeff² (m^{2/3}).
+    dc_coeff: f64,
+    /// p^{1/3} / R*^{1/3} = (4πγ/E*)^{1/6}, for the solver's starting point.
+    p_cbrt_coeff: f64,
+    /// W(a_c) / R*^{4/3} (J m^{-4/3}): every term of W(a_c) scales as R*^{4/3}.
+    work_c_coeff: f64,
+}
+
+impl Jkr {
+    /// Precomputes the constants for surface energy γ ≥ 0 (J/m²) and E* > 0 (Pa).
+    pub fn new(surface_energy: f64, e_star: f64) -> Self {
+        use std::f64::consts::PI;
+        let g = surface_energy;
+        let ac_coeff =
+            ((9.0 * PI * g / (2.0 * e_star)) * (0.75 - std::f64::consts::FRAC_1_SQRT_2)).cbrt();
+        let dc_coeff = (4.0 * PI * g * ac_coeff / e_star).sqrt() - ac_coeff * ac_coeff;
+        let sqrt_4pi_gamma_over_e = (4.0 * PI * g / e_star).sqrt();
+        let mut jkr = Jkr {
+            surface_energy: g,
+            e_star,
+            sqrt_4pi_gamma_over_e,
+            adhesion_coeff: 4.0 * (PI * g * e_star).sqrt(),
+            ac_coeff,
+            dc_coeff,
+            p_cbrt_coeff: sqrt_4pi_gamma_over_e.cbrt(),
+            work_c_coeff: 0.0,
+        };
+        jkr.work_c_coeff = jkr.work(ac_coeff, 1.0);
+        jkr
+    }
+
+    /// Contact radius at the cut-off a_c = [(9πγR*²/(2E*))(3/4 − 1/√2)]^{1/3} (m).
+    #[inline]
+    pub fn critical_contact_radius(&self, r_star: f64) -> f64 {
+        let c = r_star.cbrt();
+        self.ac_coeff * c * c
+    }
+
+    /// The range δc = −(a_c²/R* − √(4πγa_c/E*)) (m), ≥ 0: attraction acts for δ ≥ −δc.
+    #[inline]
+    pub fn critical_separation(&self, r_star: f64) -> f64 {
+        self.dc_coeff * r_star.cbrt()
+    }
+
+    /// Overlap δ(a) = a²/R* − √(4πγa/E*) (m) for contact radius `a` (m).
+    #[inline]
+    pub fn overlap(&self, a: f64, r_star: f64) -> f64 {
+        a * a / r_star - self.sqrt_4pi_gamma_over_e * a.sqrt()
+    }
+
+    /// √a (m^{1/2}) for overlap δ (m): the largest positive root x of x⁴ − p x − q = 0 with
+    /// p = R*√(4πγ/E*), q = δR* (see [`largest_quartic_root`]). Valid for δ ≥ −δc (a root
+    /// exists for every δ above the minimum of δ(a), which lies below −δc).
+    #[inline]
+    pub fn sqrt_contact_radius(&self, delta: f64, r_star: f64) -> f64 {
+        self.sqrt_contact_radius_with(delta, r_star, r_star.cbrt())
+    }
+
+    /// As [`Jkr::sqrt_contact_radius`], given `r_cbrt` = R*^{1/3} (the hot path shares it).
+    #[inline]
+    pub(crate) fn sqrt_contact_radius_with(&self, delta: f64, r_star: f64, r_cbrt: f64) -> f64 {
+        let p = r_star * self.sqrt_4pi_gamma_over_e;
+        let q = delta * r_star;
+        newton_from(p, q, self.p_cbrt_coeff * r_cbrt + q.abs().sqrt().sqrt())
+    }
+
+    /// δc (m) given `r_cbrt` = R*^{1/3}.
+    #[inline]
+    pub(crate) fn critical_separation_with(&self, r_cbrt: f64) -> f64 {
+        self.dc_coeff * r_cbrt
+    }
+
+    /// U(a) = W(a) − W(a_c) (J) given `r_cbrt` = R*^{1/3}.
+    #[inline]
+    pub(crate) fn energy_with(&self, a: f64, r_star: f64, r_cbrt: f64) -> f64 {
+        let c2 = r_cbrt * r_cbrt;
+        self.work(a, r_star) - self.work_c_coeff * c2 * c2
+    }
+
+    /// Contact radius a(δ) (m), the stable (largest) branch.
+    #[inline]
+    pub fn contact_radius(&self, delta: f64, r_star: f64) -> f64 {
+        let x = self.sqrt_contact_radius(delta, r_star);
+        x * x
+    }
+
+    /// Repulsive (Hertzian) part Fₙ,rep = 4E*a³/(3R*) (N), used by friction and rolling.
+    #[inline]
+    pub fn repulsive_force(&self, a: f64, r_star: f64) -> f64 {
+        (4.0 / 3.0) * self.e_star * a * a * a / r_star
+    }
+
+    /// Adhesive part 4√(πγE*) a^{3/2} (N), ≥ 0.
+    #[inline]
+    pub fn adhesion(&self, a: f64) -> f64 {
+        self.adhesion_coeff * a * a.sqrt()
+    }
+
+    /// JKR force F(a) = 4E*a³/(3R*) − 4√(πγE*) a^{3/2} (N), repulsive positive.
+    #[inline]
+    pub fn force(&self, a: f64, r_star: f64) -> f64 {
+        self.repulsive_force(a, r_star) - self.adhesion(a)
+    }
+
+    /// Work W(a) = ∫ F dδ along the JKR curve from a = 0 (J), done analytically with
+    /// dδ/da = 2a/R* − √(πγ/E*) a^{−1/2}:
+    /// W(a) = 8E*a⁵/(15R*²) − (8/3)√(πγE*) a^{7/2}/R* + 2πγ a².
+    #[inline]
+    pub fn work(&self, a: f64, r_star: f64) -> f64 {
+        let a2 = a * a;
+        let a7_2 = a2 * a * a.sqrt();
+        (8.0 / 15.0) * self.e_star * a2 * a2 * a / (r_star * r_star)
+            - (2.0 / 3.0) * self.adhesion_coeff * a7_2 / r_star
+            + 2.0 * std::f64::consts::PI * self.surface_energy * a2
+    }
+
+    /// Elastic (potential) energy of the contact U(a) = W(a) − W(a_c) (J): zero at the cut-off,
+    /// so that U(δ) is continuous where the pair stops interacting and dU/dδ = F(δ) on the stable
+    /// branch. With γ = 0 it is the Hertz energy (8/15)E*√R*δ^{5/2}.
+    #[inline]
+    pub fn energy(&self, a: f64, r_star: f64) -> f64 {
+        self.energy_with(a, r_star, r_star.cbrt())
+    }
+}
+
+/// The largest real root x of f(x) = x⁴ − p x − q = 0, for p ≥ 0 (m^{3/2}) and q (m²) not below
+/// the minimum of x⁴ − p x (else no root exists; the value returned is then meaningless).
+///
+/// Newton's method from x₀ = p^{1/3} + |q|^{1/4}, which converges monotonically from above:
+/// 1. x₀ lies at or right of the largest root x_r. Since (u+v)³ ≥ u³ + v³ for u, v ≥ 0,
+///    x₀³ ≥ p + |q|^{3/4}, hence x₀⁴ ≥ p x₀ + x₀|q|^{3/4} ≥ p x₀ + |q|, i.e. f(x₀) ≥ |q| − q ≥ 0.
+/// 2. f is convex (f'' = 12x² ≥ 0) and increasing right of its minimum at (p/4)^{1/3} < x₀
+///    (f' = 4x³ − p > 0 there); the largest root lies in that increasing part.
+/// 3. For a convex increasing function, a Newton step from a point with f ≥ 0 lands between the
+///    root and the point (the tangent lies below the graph), so the iterates decrease
+///    monotonically to x_r and the steps f/f′ are positive and decreasing.
+///
+/// The loop therefore stops when a step is no longer positive and smaller than the previous one:
+/// then rounding dominates and x is the root to machine precision. The convergence is quadratic
+/// except near a double root (δ at the minimum of δ(a), beyond the cut-off), where it is at worst
+/// linear with rate ½ — well under the 200-step guard, which a debug build asserts is never hit.
+#[inline]
+pub fn largest_quartic_root(p: f64, q: f64) -> f64 {
+    newton_from(p, q, p.cbrt() + q.abs().sqrt().sqrt())
+}
+
+/// Newton's method for x⁴ − p x − q from `x0` = p^{1/3} + |q|^{1/4} (see [`largest_quartic_root`]).
+#[inline]
+fn newton_from(p: f64, q: f64, x0: f64) -> f64 {
+    let mut x = x0;
+    let mut prev = f64::INFINITY;
+    let mut iterations = 0;
+    while iterations < 200 {
+        let x3 = x * x * x;
+        let f = x3 * x - p * x - q;
+        let df = 4.0 * x3 - p;
+        let step = f / df;
+        if !(step > 0.0 && step < prev) {
+            return x;
+        }
+        x -= step;
+        prev = step;
+        iterations += 1;
+    }
+    debug_assert!(false, "JKR root solver did not converge: p = {p}, q = {q}");
+    x
+}

@@ -1,0 +1,140 @@
+//! Adhered soil (SPEC §5), the response of the calibration.
+//!
+//! `adhered_mass` is the mass of the particles in connected clusters — edges are particle–particle
+//! contacts carrying a non-zero force — that touch the tool and touch no static geometry (the bin).
+//! A cluster resting on the floor is part of the bed, however it touches the tool; a clod stuck
+//! to a blade and the particles stuck to that clod are adhered. `contact_mass` is the mass of
+//! the particles in direct contact with the tool.
+
+/// Per-particle contact flags (bit set).
+pub const TOUCHES_TOOL: u8 = 1;
+/// The particle touches static geometry (floor, walls).
+pub const TOUCHES_STATIC: u8 = 2;
+
+/// Reusable buffers of the cluster search (no allocation after the first call of a size).
+#[derive(Default, Debug)]
+pub struct ClusterFinder {
+    parent: Vec<u32>,
+    rank: Vec<u8>,
+    root_flags: Vec<u8>,
+}
+
+impl ClusterFinder {
+    fn find(&mut self, mut i: u32) -> u32 {
+        // path halving
+        while self.parent[i as usize] != i {
+            let p = self.parent[i as usize];
+            self.parent[i as usize] = self.parent[p as usize];
+            i = p;
+        }
+        i
+    }
+
+    fn union(&mut self, a: u32, b: u32) {
+        let (ra, rb) = (self.find(a), self.find(b));
+        if ra == rb {
+            return;
+        }
+        let (hi, lo) = if self.rank[ra as usize] >= self.rank[rb as usize] {
+            (ra, rb)
+        } else {
+            (rb, ra)
+        };
+        self.parent[lo as usize] = hi;
+        if self.rank[hi as usize] == self.rank[lo as usize] {
+            self.rank[hi as usize] += 1;
+        }
+    }
+
+    /// Marks in `adhered[i]` the particles of clusters that touch the tool and no static geometry.
+    /// `flags[i]` holds [`TOUCHES_TOOL`] / [`TOUCHES_STATIC`]; `edges` are particle–particle
+    /// contacts with non-zero force.
+    pub fn adhered(
+        &mut self,
+        flags: &[u8],
+        edges: impl Iterator<Item = (u32, u32)>,
+        adhered: &mut Vec<bool>,
+    ) {
+        let n = flags.len();
+        self.parent.clear();
+        self.parent.extend(0..n as u32);
+        self.rank.clear();
+        self.rank.resize(n, 0);
+        for (a, b) in edges {
+            self.union(a, b);
+        }
+        self.root_flags.clear();
+        self.root_flags.resize(n, 0);
+        for (i, &f) in flags.iter().enumerate() {
+            let r = self.find(i as u32) as usize;
+            self.root_flags[r] |= f;
+        }
+        adhered.clear();
+        adhered.extend((0..n).map(|i| {
+            let r = self.find(i as u32) as usize;
+            self.root_flags[r] & (TOUCHES_TOOL | TOUCHES_STATIC) == TOUCHES_TOOL
+        }));
+    }
+}
+
+/// Sum of `mass[i]` over marked particles, kg.
+pub fn marked_mass(mass: &[f64], marked: &[bool]) -> f64 {
+    mass.iter()
+        .zip(marked)
+        .filter(|(_, &m)| m)
+        .map(|(m, _)| m)
+        .sum()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn clusters_touching_tool_and_not_bin_are_adhered() {
+        // 0-1-2 chain touching the tool at 0; 3-4 touching tool at 3 but resting on the floor at 4;
+        // 5 alone on the tool; 6 free in the air; 7-8 on the floor.
+        let flags = [
+            TOUCHES_TOOL,
+            0,
+            0,
+            TOUCHES_TOOL,
+            TOUCHES_STATIC,
+            TOUCHES_TOOL,
+            0,
+            TOUCHES_STATIC,
+            0,
+        ];
+        let edges = [(0, 1), (1, 2), (3, 4), (7, 8)];
+        let mut f = ClusterFinder::default();
+        let mut adh = Vec::new();
+        f.adhered(&flags, edges.iter().copied(), &mut adh);
+        assert_eq!(
+            adh,
+            vec![true, true, true, false, false, true, false, false, false]
+        );
+        let mass = [1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0];
+        assert_eq!(marked_mass(&mass, &adh), 12.0);
+        let contact: Vec<bool> = flags.iter().map(|f| f & TOUCHES_TOOL != 0).collect();
+        assert_eq!(marked_mass(&mass, &contact), 11.0);
+    }
+
+    #[test]
+    fn long_chains_and_edge_order_do_not_matter() {
+        let n = 10_000u32;
+        let mut flags = vec![0u8; n as usize];
+        flags[0] = TOUCHES_TOOL;
+        let fwd: Vec<(u32, u32)> = (0..n - 1).map(|i| (i, i + 1)).collect();
+        let mut rev = fwd.clone();
+        rev.reverse();
+        let (mut f, mut a, mut b) = (ClusterFinder::default(), Vec::new(), Vec::new());
+        f.adhered(&flags, fwd.into_iter(), &mut a);
+        f.adhered(&flags, rev.iter().copied(), &mut b);
+        assert!(a.iter().all(|&x| x));
+        assert_eq!(a, b);
+        // one static contact anywhere in the chain releases the whole chain
+        flags[(n - 1) as usize] = TOUCHES_STATIC;
+        f.adhered(&flags, rev.into_iter(), &mut b);
+        assert!(b.iter().all(|&x| !x));
+    }
+}
