@@ -1,0 +1,429 @@
+//! Every chart writes a PNG that decodes at the requested size and holds both background
+//! and ink, and an SVG that carries the title and axis labels as text.
+
+use std::collections::HashSet;
+use std::path::PathBuf;
+use tilth_plot::*;
+
+fn out_dir(test: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("tilth-plot-{}-{test}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// Decodes the PNG and checks size, background, ink and colour variety.
+fn check_png(path: &PathBuf, size: (u32, u32), min_colours: usize) {
+    let img = image::open(path)
+        .unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+        .to_rgb8();
+    assert_eq!(img.dimensions(), size, "{}", path.display());
+    let n = (size.0 * size.1) as f64;
+    let white = img.pixels().filter(|p| p.0 == [255, 255, 255]).count() as f64;
+    let dark = img
+        .pixels()
+        .filter(|p| p.0.iter().map(|&c| c as u32).sum::<u32>() < 200)
+        .count();
+    let colours: HashSet<[u8; 3]> = img.pixels().map(|p| p.0).collect();
+    // Background present, but not everything: ink between 1 % and 97 % of the picture.
+    assert!(
+        white / n > 0.03,
+        "{}: only {:.1} % white",
+        path.display(),
+        100.0 * white / n
+    );
+    assert!(
+        white / n < 0.99,
+        "{}: {:.1} % white: blank?",
+        path.display(),
+        100.0 * white / n
+    );
+    // Text and axes are near-black.
+    assert!(
+        dark > 500,
+        "{}: {dark} dark pixels: no text?",
+        path.display()
+    );
+    assert!(
+        colours.len() >= min_colours,
+        "{}: {} colours",
+        path.display(),
+        colours.len()
+    );
+}
+
+fn check_svg(path: &PathBuf, texts: &[&str]) {
+    let s = std::fs::read_to_string(path).unwrap();
+    assert!(s.starts_with("<svg"), "{}", path.display());
+    assert!(s.trim_end().ends_with("</svg>"));
+    for t in texts {
+        assert!(s.contains(t), "{}: missing text {t:?}", path.display());
+    }
+    assert!(s.contains(FONT_FAMILY));
+    assert_eq!(
+        s.matches("<text").count(),
+        s.matches("</text>").count(),
+        "unbalanced text tags"
+    );
+}
+
+fn names(prefix: &str, n: usize) -> Vec<String> {
+    (1..=n).map(|k| format!("{prefix}{k}")).collect()
+}
+
+#[test]
+fn pareto_png_and_svg() {
+    let d = out_dir("pareto");
+    let terms: Vec<String> = "ABCDEFGH".chars().map(String::from).collect();
+    let mut c = ParetoChart::new(
+        "Pareto of effects",
+        terms,
+        vec![-1.9, 1.7, -3.8, 0.7, -2.7, -1.4, 2.7, -1.4],
+    );
+    c.thresholds = vec![
+        Threshold {
+            label: "t-value limit".into(),
+            value: 3.18,
+        },
+        Threshold {
+            label: "Bonferroni limit".into(),
+            value: 5.84,
+        },
+    ];
+    for o in [Orientation::Vertical, Orientation::Horizontal] {
+        c.orientation = o;
+        let p = d.join(format!("p{o:?}.png"));
+        pareto_of_effects(&p, &c).unwrap();
+        check_png(&p, DEFAULT_SIZE, 20);
+        let s = d.join(format!("p{o:?}.svg"));
+        pareto_of_effects(&s, &c).unwrap();
+        check_svg(
+            &s,
+            &[
+                "Pareto of effects",
+                "|t-value|",
+                "Term (ranked by magnitude)",
+                "Bonferroni limit",
+            ],
+        );
+    }
+    // Both sign colours are present in the raster.
+    let img = image::open(d.join("pVertical.png")).unwrap().to_rgb8();
+    for c in [POSITIVE_COLOR, NEGATIVE_COLOR] {
+        assert!(img.pixels().filter(|p| p.0 == c).count() > 1000);
+    }
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+#[test]
+fn predicted_vs_actual_png_and_svg() {
+    let d = out_dir("pva");
+    let actual = vec![
+        3.09, 3.16, 2.58, 4.27, 1.89, 4.80, 3.29, 3.44, 3.81, 3.45, 2.30, 3.82,
+    ];
+    let predicted: Vec<f64> = actual
+        .iter()
+        .enumerate()
+        .map(|(k, a)| a + 0.05 * ((k % 5) as f64 - 2.0))
+        .collect();
+    let mut c = PredictedVsActual::new("adhered mass", "kg", actual, predicted);
+    c.size = (800, 800);
+    c.labels = names("", 12);
+    let p = d.join("pva.png");
+    predicted_vs_actual(&p, &c).unwrap();
+    check_png(&p, (800, 800), 20);
+    let s = d.join("pva.svg");
+    predicted_vs_actual(&s, &c).unwrap();
+    check_svg(
+        &s,
+        &[
+            "Predicted vs. actual",
+            "Actual adhered mass (kg)",
+            "Predicted adhered mass (kg)",
+            "y = x",
+        ],
+    );
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+#[test]
+fn contour_png_and_svg() {
+    let d = out_dir("contour");
+    // A Box-Behnken-like quadratic with a minimum inside the square.
+    let f = |x: f64, y: f64| 3.2 - 0.3 * x + 0.5 * y + 0.4 * x * x + 0.2 * y * y - 0.1 * x * y;
+    let mut c = ContourPlot::new(
+        "Adhered mass",
+        "A: rolling friction (coded)",
+        "B: static friction (coded)",
+        "Adhered mass (kg)",
+        (-1.0, 1.0),
+        (-1.0, 1.0),
+        &f,
+    );
+    c.design_points = vec![
+        (-1.0, -1.0),
+        (1.0, -1.0),
+        (-1.0, 1.0),
+        (1.0, 1.0),
+        (0.0, 0.0),
+    ];
+    let p = d.join("c.png");
+    response_surface_contour(&p, &c).unwrap();
+    check_png(&p, DEFAULT_SIZE, 10);
+    let s = d.join("c.svg");
+    response_surface_contour(&s, &c).unwrap();
+    check_svg(
+        &s,
+        &[
+            "Adhered mass",
+            "A: rolling friction (coded)",
+            "B: static friction (coded)",
+            "Adhered mass (kg)",
+            "href=\"data:image/png;base64,",
+        ],
+    );
+    // The fill uses the colour map: the low corner's band is bluish, the high one reddish.
+    let img = image::open(&p).unwrap().to_rgb8();
+    let colours: HashSet<[u8; 3]> = img.pixels().map(|p| p.0).collect();
+    let levels = c.resolve_levels((2.0, 4.6));
+    assert!(levels.len() >= 5);
+    assert!(
+        colours.iter().filter(|c| hue_is_band(**c)).count() >= levels.len(),
+        "bands missing"
+    );
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+/// A fully saturated, fully bright colour: a rainbow band.
+fn hue_is_band(c: [u8; 3]) -> bool {
+    c.contains(&255) && c.contains(&0)
+}
+
+#[test]
+fn time_series_png_and_svg() {
+    let d = out_dir("ts");
+    let t: Vec<f64> = (0..=70).map(|k| k as f64 * 0.05).collect();
+    let series = vec![
+        Series::new(
+            "upper S1-S3",
+            t.iter().map(|&s| 9000.0 - 2000.0 * (s / 3.5)).collect(),
+        ),
+        Series::new(
+            "middle S4-S6",
+            t.iter().map(|&s| 9000.0 - 600.0 * (s / 3.5)).collect(),
+        ),
+        Series::new(
+            "lower S7-S9",
+            t.iter().map(|&s| 9000.0 - 50.0 * (s / 3.5)).collect(),
+        ),
+    ];
+    let c = TimeSeriesChart::new("Particles per zone", "Particles in zone (-)", t, series);
+    let p = d.join("t.png");
+    time_series(&p, &c).unwrap();
+    check_png(&p, DEFAULT_SIZE, 10);
+    let s = d.join("t.svg");
+    time_series(&s, &c).unwrap();
+    check_svg(
+        &s,
+        &[
+            "Particles per zone",
+            "Time (s)",
+            "Particles in zone (-)",
+            "upper S1-S3",
+            "lower S7-S9",
+        ],
+    );
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+#[test]
+fn bar_chart_png_and_svg() {
+    let d = out_dir("bar");
+    let mut c = BarChart::new(
+        "Adhered particles per zone",
+        "Soil zone",
+        "Adhered particles (-)",
+        names("S", 9),
+        vec![700.0, 1400.0, 505.0, 350.0, 400.0, 21.0, 57.0, 45.0, 3.0],
+    );
+    let p = d.join("b.png");
+    bar_chart(&p, &c).unwrap();
+    check_png(&p, DEFAULT_SIZE, 10);
+    let s = d.join("b.svg");
+    bar_chart(&s, &c).unwrap();
+    check_svg(
+        &s,
+        &[
+            "Adhered particles per zone",
+            "Soil zone",
+            "Adhered particles (-)",
+            "S9",
+            "1400",
+        ],
+    );
+    c.groups.push(BarGroup {
+        name: "simulation B".into(),
+        values: vec![600.0; 9],
+    });
+    c.groups[0].name = "simulation A".into();
+    let p = d.join("g.png");
+    bar_chart(&p, &c).unwrap();
+    check_png(&p, DEFAULT_SIZE, 10);
+    let s = d.join("g.svg");
+    bar_chart(&s, &c).unwrap();
+    check_svg(&s, &["simulation A", "simulation B"]);
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+#[test]
+fn side_view_png_and_svg() {
+    let d = out_dir("side");
+    // A small bed: 40 × 4 × 12 particles of R = 4 mm on a square lattice in a 0.4 × 0.2 m box.
+    let (mut x, mut y, mut z) = (Vec::new(), Vec::new(), Vec::new());
+    for i in 0..40 {
+        for j in 0..4 {
+            for k in 0..12 {
+                x.push(0.005 + 0.008 * i as f64 + 0.002 * j as f64);
+                y.push(0.008 * j as f64);
+                z.push(0.004 + 0.008 * k as f64);
+            }
+        }
+    }
+    let r = vec![0.004; x.len()];
+    let tri = [[(0.20, 0.06), (0.26, 0.06), (0.23, 0.18)]];
+    let mut v = SideView::new(
+        &x,
+        &y,
+        &z,
+        &r,
+        WorldBox {
+            x: (0.0, 0.4),
+            z: (0.0, 0.2),
+        },
+    );
+    v.pixel_size = 0.0005; // 800 × 400 px plot
+    v.tool_triangles = &tri;
+    v.title = "Soil bed side view".into();
+    let size = v.picture_size();
+    assert_eq!(size, (16 + 100 + 800 + 160, 46 + 6 + 400 + 70));
+    let p = d.join("s.png");
+    particle_side_view(&p, &v).unwrap();
+    check_png(&p, size, 50);
+    // The tool's grey is in the picture, and the plot area is blitted where expected: the
+    // pixel at the tool's centroid (0.23, 0.10) m is tool grey.
+    let img = image::open(&p).unwrap().to_rgb8();
+    let (px, py) = v.to_pixel(0.23, 0.10);
+    let (bx, by) = (116 + px as u32, 52 + py as u32);
+    let grey = img.get_pixel(bx, by).0;
+    assert!(
+        grey.iter().all(|&c| (c as i32 - 140).abs() <= 2),
+        "{grey:?} at ({bx}, {by})"
+    );
+    let s = d.join("s.svg");
+    particle_side_view(&s, &v).unwrap();
+    check_svg(
+        &s,
+        &[
+            "Soil bed side view",
+            "x (m)",
+            "z (m)",
+            "Height z (m)",
+            "href=\"data:image/png;base64,",
+        ],
+    );
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+#[test]
+fn unsupported_extension_is_rejected_and_nothing_written() {
+    let d = out_dir("ext");
+    let c = BarChart::new("t", "x", "y", names("S", 2), vec![1.0, 2.0]);
+    let e = bar_chart(d.join("b.jpg"), &c).unwrap_err();
+    assert!(matches!(e, PlotError::UnsupportedFormat { .. }));
+    assert_eq!(std::fs::read_dir(&d).unwrap().count(), 0);
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+/// Bars of colour `c` in a PNG, found as runs of ≥ 30 adjacent columns holding that
+/// colour; returns (first column, height in px of the tallest column) per bar, left to right.
+fn vertical_bars(img: &image::RgbImage, c: [u8; 3]) -> Vec<(u32, u32)> {
+    let (w, h) = img.dimensions();
+    let col = |x: u32| (0..h).filter(|&y| img.get_pixel(x, y).0 == c).count() as u32;
+    let mut bars = Vec::new();
+    let mut x = 0;
+    while x < w {
+        if col(x) == 0 {
+            x += 1;
+            continue;
+        }
+        let start = x;
+        let mut tallest = 0;
+        while x < w && col(x) > 0 {
+            tallest = tallest.max(col(x));
+            x += 1;
+        }
+        if x - start >= 30 {
+            bars.push((start, tallest));
+        }
+    }
+    bars
+}
+
+#[test]
+fn pareto_bar_heights_are_proportional_to_magnitudes() {
+    let d = out_dir("pareto-heights");
+    let terms: Vec<String> = "ABCDEF".chars().map(String::from).collect();
+    let values = vec![2.0, -5.0, 1.0, 4.0, -3.0, 0.5];
+    let c = ParetoChart::new("Heights", terms, values.clone());
+    let p = d.join("h.png");
+    pareto_of_effects(&p, &c).unwrap();
+    let img = image::open(&p).unwrap().to_rgb8();
+    let mut bars: Vec<(u32, u32, f64)> = Vec::new();
+    for (col, sign) in [(POSITIVE_COLOR, 1.0), (NEGATIVE_COLOR, -1.0)] {
+        for (x, hgt) in vertical_bars(&img, col) {
+            bars.push((x, hgt, sign));
+        }
+    }
+    bars.sort_by_key(|b| b.0);
+    assert_eq!(bars.len(), 6, "{bars:?}");
+    // Ranked left to right: |−5|, 4, |−3|, 2, 1, 0.5, with the sign's colour.
+    let expect = [-5.0, 4.0, -3.0, 2.0, 1.0, 0.5];
+    let px_per_unit = bars[0].1 as f64 / 5.0;
+    for (k, &(_, hgt, sign)) in bars.iter().enumerate() {
+        assert_eq!(sign, f64::signum(expect[k]), "bar {k} colour");
+        let want = expect[k].abs() * px_per_unit;
+        // One pixel of rounding at each end of the bar.
+        assert!(
+            (hgt as f64 - want).abs() <= 2.0,
+            "bar {k}: {hgt} px, expected {want:.1}"
+        );
+    }
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+#[test]
+fn bar_heights_are_proportional_to_values() {
+    let d = out_dir("bar-heights");
+    let values = vec![781.0, 1405.0, 419.0, 296.0, 424.0, 51.0];
+    let mut c = BarChart::new("Heights", "zone", "n", names("S", 6), values.clone());
+    c.value_labels = false;
+    let p = d.join("h.png");
+    bar_chart(&p, &c).unwrap();
+    let img = image::open(&p).unwrap().to_rgb8();
+    let blue = [0x1f, 0x77, 0xb4];
+    let bars = vertical_bars(&img, blue);
+    assert_eq!(bars.len(), 6, "{bars:?}");
+    let px_per_unit = bars[1].1 as f64 / 1405.0;
+    for (k, &(_, hgt)) in bars.iter().enumerate() {
+        let want = values[k] * px_per_unit;
+        assert!(
+            (hgt as f64 - want).abs() <= 2.0,
+            "bar {k}: {hgt} px, expected {want:.1}"
+        );
+    }
+    // Equal spacing of the categories: bar starts form an arithmetic sequence (±1 px).
+    let step = (bars[5].0 - bars[0].0) as f64 / 5.0;
+    for (k, b) in bars.iter().enumerate() {
+        assert!((b.0 as f64 - bars[0].0 as f64 - k as f64 * step).abs() <= 1.0);
+    }
+    std::fs::remove_dir_all(&d).unwrap();
+}
