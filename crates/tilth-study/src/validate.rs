@@ -1,6 +1,9 @@
 //! Range checks of a parsed [`Scenario`] (SPEC §8): every problem is collected, each naming the
 //! dotted field, the value and the allowed range.
 
+// `!(a > b)` is deliberate throughout: a NaN must fail every check.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
 use std::collections::BTreeSet;
 
 use crate::scenario::{

@@ -1,0 +1,166 @@
+//! The run summary (SPEC §5): responses, parameters and run facts as pretty-printed JSON with
+//! stable keys (the serde field names below), written atomically. A campaign reads it back with
+//! [`Summary::read`].
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+use serde_json::Value;
+
+use super::atomic::write_atomic;
+use super::OutputError;
+
+/// The responses of a run at its end (SPEC §5 "Adhered soil").
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Responses {
+    /// Mass of the adhered clusters, kg (the calibration response).
+    pub adhered_mass_kg: f64,
+    /// Mass of the particles in direct contact with the tool, kg.
+    pub contact_mass_kg: f64,
+    /// Mass of the particles whose surface lies within the shell distance of the tool, kg.
+    pub shell_mass_kg: f64,
+    /// Number of adhered particles.
+    pub adhered_count: u64,
+    /// Adhered particles by nearest tool part (`shaft`, `holders`, `blades`, …).
+    pub adhered_by_part: BTreeMap<String, u64>,
+    /// Adhered particles by blade region (`lengthwise`, `sidelong`).
+    pub adhered_by_region: BTreeMap<String, u64>,
+    /// Adhered particles by zone of origin (`S1` … `S9`).
+    pub adhered_by_zone: BTreeMap<String, u64>,
+}
+
+/// One run's summary.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Summary {
+    /// `CARGO_PKG_VERSION` of the tilth that ran (see [`TILTH_VERSION`]).
+    pub tilth_version: String,
+    /// Seed of every random stream of the run.
+    pub seed: u64,
+    /// Time step, s.
+    pub dt_s: f64,
+    /// The time step as a fraction of the Rayleigh step (SPEC §3).
+    pub dt_fraction_of_rayleigh: f64,
+    /// Rayleigh time step of the smallest particle, s.
+    pub rayleigh_dt_s: f64,
+    /// Steps taken.
+    pub steps: u64,
+    /// Simulated time reached, s.
+    pub simulated_time_s: f64,
+    /// Number of particles.
+    pub particles: u64,
+    /// Wall-clock time of the stepping, s.
+    pub wall_time_s: f64,
+    /// particles × steps / wall time, 1/s (see [`particle_steps_per_s`]).
+    pub particle_steps_per_s: f64,
+    /// Whether the run reached its end time.
+    pub finished: bool,
+    /// Why the run stopped early (the diagnosis), if it did.
+    pub stopped_by: Option<String>,
+    pub responses: Responses,
+    /// The run's parameters, flattened to dotted paths (see [`flatten_parameters`]).
+    pub parameters: BTreeMap<String, Value>,
+}
+
+/// The version of this tilth build.
+pub const TILTH_VERSION: &str = env!("CARGO_PKG_VERSION");
+
+/// Throughput: particles × steps / wall time, 1/s; 0 when no wall time was measured.
+pub fn particle_steps_per_s(particles: u64, steps: u64, wall_time_s: f64) -> f64 {
+    if wall_time_s > 0.0 {
+        particles as f64 * steps as f64 / wall_time_s
+    } else {
+        0.0
+    }
+}
+
+impl Summary {
+    /// An empty summary of this tilth version (fill in the rest).
+    pub fn new() -> Summary {
+        Summary {
+            tilth_version: TILTH_VERSION.to_string(),
+            ..Summary::default()
+        }
+    }
+
+    /// Writes the summary as pretty-printed JSON, atomically. Every number must be finite
+    /// (JSON has no NaN or infinity); the error names the first field that is not.
+    pub fn write(&self, path: &Path) -> Result<(), OutputError> {
+        self.check_finite()?;
+        write_atomic(path, |w| {
+            serde_json::to_writer_pretty(&mut *w, self)?;
+            std::io::Write::write_all(w, b"\n")
+        })
+    }
+
+    /// Reads a summary written by [`Summary::write`].
+    pub fn read(path: &Path) -> Result<Summary, OutputError> {
+        let text = std::fs::read_to_string(path).map_err(OutputError::io(path))?;
+        serde_json::from_str(&text).map_err(|e| OutputError::Parse {
+            path: path.to_path_buf(),
+            line: e.line(),
+            message: e.to_string(),
+        })
+    }
+
+    fn check_finite(&self) -> Result<(), OutputError> {
+        let r = &self.responses;
+        let fields = [
+            ("dt_s", self.dt_s),
+            ("dt_fraction_of_rayleigh", self.dt_fraction_of_rayleigh),
+            ("rayleigh_dt_s", self.rayleigh_dt_s),
+            ("simulated_time_s", self.simulated_time_s),
+            ("wall_time_s", self.wall_time_s),
+            ("particle_steps_per_s", self.particle_steps_per_s),
+            ("responses.adhered_mass_kg", r.adhered_mass_kg),
+            ("responses.contact_mass_kg", r.contact_mass_kg),
+            ("responses.shell_mass_kg", r.shell_mass_kg),
+        ];
+        for (field, v) in fields {
+            if !v.is_finite() {
+                return Err(OutputError::invalid("summary", field, v, "a finite number"));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Flattens any serializable value (a `Scenario`, a `toml::Value` document) into leaf paths →
+/// values, in the path syntax of `patch::set_number`: keys joined by `.`, array elements as
+/// `key[i]` — e.g. `interactions.soil-soil.rolling_friction`, `tools[0].position[2]`. Empty
+/// tables and arrays are kept as leaves; `None` fields appear as `null`.
+pub fn flatten_parameters<T: Serialize + ?Sized>(
+    value: &T,
+) -> Result<BTreeMap<String, Value>, OutputError> {
+    let v = serde_json::to_value(value).map_err(|e| {
+        OutputError::invalid("summary", "parameters", e, "a value with string keys")
+    })?;
+    let mut out = BTreeMap::new();
+    flatten_into(String::new(), v, &mut out);
+    Ok(out)
+}
+
+fn flatten_into(path: String, v: Value, out: &mut BTreeMap<String, Value>) {
+    match v {
+        Value::Object(map) if !map.is_empty() => {
+            for (k, v) in map {
+                let p = if path.is_empty() {
+                    k
+                } else {
+                    format!("{path}.{k}")
+                };
+                flatten_into(p, v, out);
+            }
+        }
+        Value::Array(items) if !items.is_empty() => {
+            for (i, v) in items.into_iter().enumerate() {
+                flatten_into(format!("{path}[{i}]"), v, out);
+            }
+        }
+        leaf => {
+            out.insert(path, leaf);
+        }
+    }
+}
