@@ -102,8 +102,9 @@ pub fn bin_walls(s: &Scenario, domain: &Domain) -> Result<Vec<Wall>, DemError> {
     Ok(walls
         .into_iter()
         .filter(|w| {
-            !(domain.periodic[0] && w.name.starts_with("wall_x"))
-                && !(domain.periodic[1] && w.name.starts_with("wall_y"))
+            let periodic_side = (domain.periodic[0] && w.name.starts_with("wall_x"))
+                || (domain.periodic[1] && w.name.starts_with("wall_y"));
+            !periodic_side
         })
         .collect())
 }
@@ -112,7 +113,7 @@ pub fn bin_walls(s: &Scenario, domain: &Domain) -> Result<Vec<Wall>, DemError> {
 /// and the tools are added by their own modules).
 pub fn world(s: &Scenario) -> Result<World, DemError> {
     let domain = domain(s)?;
-    let mut config = WorldConfig::new(domain.clone());
+    let mut config = WorldConfig::new(domain);
     config.gravity = DVec3::from_array(s.gravity);
     config.threads = s.threads;
     config.max_overlap_fraction = s.safety.max_overlap_fraction;
