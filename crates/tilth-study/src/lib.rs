@@ -5,6 +5,7 @@ pub mod bed;
 pub mod build;
 pub mod output;
 pub mod patch;
+pub mod run;
 pub mod scenario;
 pub mod sensors;
 pub mod shipped;

@@ -8,7 +8,6 @@ pub struct InputError(pub String);
 /// A simulation that was stopped by a diagnosis (blow-up): exit code 3.
 #[derive(Debug, thiserror::Error)]
 #[error("{0}")]
-#[allow(dead_code)]
 pub struct SimulationStopped(pub String);
 
 /// Exit code for an error chain: 2 when any cause is an input error, 3 for a stopped simulation.

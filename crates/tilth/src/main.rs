@@ -7,6 +7,7 @@ mod bench_cli;
 mod doe_cli;
 mod error;
 mod geometry_cli;
+mod run_cli;
 mod scenario_cli;
 
 use clap::{Parser, Subcommand};
@@ -22,6 +23,10 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// Run a scenario: fill the soil bin, till it, report adhered soil, write outputs.
+    Run(run_cli::RunArgs),
+    /// Soil beds: make and save a settled bed for many runs.
+    Bed(run_cli::BedArgs),
     /// Designed experiments: make designs, analyse responses, solve a fitted model for a target.
     Doe(doe_cli::DoeArgs),
     /// Standard performance cases; prints particle-steps per second.
@@ -35,6 +40,8 @@ enum Command {
 fn main() {
     let cli = Cli::parse();
     let result = match cli.command {
+        Command::Run(args) => run_cli::run_cmd(args),
+        Command::Bed(args) => run_cli::bed_cmd(args),
         Command::Doe(args) => doe_cli::run(args),
         Command::Bench(args) => bench_cli::run(args),
         Command::Geometry(args) => geometry_cli::run(args),

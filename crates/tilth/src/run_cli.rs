@@ -1,0 +1,201 @@
+//! `tilth run [SCENARIO] [--out DIR] [--resume]` and `tilth bed make SCENARIO --out FILE`.
+
+use std::io::IsTerminal;
+use std::path::PathBuf;
+
+use indicatif::{ProgressBar, ProgressStyle};
+use tilth_study::bed;
+use tilth_study::run::{run, Observer, Progress, RunError, RunOptions};
+use tilth_study::shipped::shipped;
+use tilth_study::Scenario;
+
+use crate::error::{input, SimulationStopped};
+
+/// Name of the built-in scenario `tilth run` uses without an argument.
+pub const DEFAULT_SCENARIO: &str = "drop";
+
+#[derive(clap::Args)]
+pub struct RunArgs {
+    /// Scenario file (TOML), or the name of a shipped scenario (`tilth scenario list`).
+    /// Default: the built-in default scenario.
+    scenario: Option<String>,
+    /// Output directory. Default: `out/NAME`.
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Continue an interrupted run from its last checkpoint in the output directory.
+    #[arg(long)]
+    resume: bool,
+    /// Stop after this many steps (a checkpoint is written; continue with --resume).
+    #[arg(long)]
+    max_steps: Option<u64>,
+    /// Override the scenario's thread count.
+    #[arg(long)]
+    threads: Option<usize>,
+}
+
+#[derive(clap::Args)]
+pub struct BedArgs {
+    #[command(subcommand)]
+    command: BedCommand,
+}
+
+#[derive(clap::Subcommand)]
+enum BedCommand {
+    /// Fill, settle and trim the scenario's soil bed and save it (JSON), for `bed.file = "…"`.
+    Make {
+        /// Scenario file or shipped scenario name.
+        scenario: String,
+        /// Output file.
+        #[arg(long, default_value = "bed.json")]
+        out: PathBuf,
+        /// Friction between particles while settling (packing law).
+        #[arg(long, default_value_t = bed::DEFAULT_SETTLE_FRICTION)]
+        settle_friction: f64,
+    },
+}
+
+/// A scenario from a path or a shipped name.
+pub fn load_scenario(arg: &str) -> anyhow::Result<Scenario> {
+    let path = std::path::Path::new(arg);
+    if path.exists() {
+        return crate::scenario_cli::load(path);
+    }
+    match shipped(arg) {
+        Some(text) => Scenario::from_toml_str(text, &format!("built-in {arg}"))
+            .map_err(|e| input(e.to_string())),
+        None => Err(input(format!(
+            "{arg}: no such file, and no shipped scenario of that name (see `tilth scenario list`)"
+        ))),
+    }
+}
+
+struct Terminal {
+    bar: Option<ProgressBar>,
+}
+
+impl Observer for Terminal {
+    fn message(&mut self, text: &str) {
+        match &self.bar {
+            Some(b) => b.println(text),
+            None => eprintln!("{text}"),
+        }
+    }
+
+    fn progress(&mut self, p: &Progress) {
+        let rate = if p.wall_s > 0.0 {
+            p.steps as f64 / p.wall_s
+        } else {
+            0.0
+        };
+        match &self.bar {
+            Some(b) => {
+                b.set_length(p.total_steps);
+                b.set_position(p.steps);
+                b.set_message(format!(
+                    "t = {:.3}/{:.3} s, adhered {:.4} kg, {:.0} steps/s",
+                    p.time_s, p.end_time_s, p.adhered_mass_kg, rate
+                ));
+            }
+            None => eprintln!(
+                "t = {:.4} s / {:.4} s  step {}/{}  adhered {:.6} kg  {:.0} steps/s",
+                p.time_s, p.end_time_s, p.steps, p.total_steps, p.adhered_mass_kg, rate
+            ),
+        }
+    }
+}
+
+pub fn run_cmd(args: RunArgs) -> anyhow::Result<()> {
+    let name = args
+        .scenario
+        .unwrap_or_else(|| DEFAULT_SCENARIO.to_string());
+    let mut scenario = load_scenario(&name)?;
+    if let Some(t) = args.threads {
+        if t == 0 || t > 1024 {
+            return Err(input(format!("--threads = {t}: allowed 1..=1024")));
+        }
+        scenario.threads = t;
+    }
+    let out = args
+        .out
+        .unwrap_or_else(|| PathBuf::from("out").join(&scenario.name));
+    let opts = RunOptions {
+        out_dir: out.clone(),
+        resume: args.resume,
+        max_steps: args.max_steps,
+    };
+    let bar = std::io::stderr().is_terminal().then(|| {
+        let b = ProgressBar::new(1);
+        b.set_style(
+            ProgressStyle::with_template("{bar:30} {percent:>3}% {msg} ETA {eta}")
+                .expect("valid template"),
+        );
+        b
+    });
+    let mut obs = Terminal { bar };
+    let result = run(&scenario, &opts, &mut obs);
+    if let Some(b) = &obs.bar {
+        b.finish_and_clear();
+    }
+    match result {
+        Ok(summary) => {
+            let r = &summary.responses;
+            println!("scenario {}: {} particles, {} steps of {:.4e} s ({:.3} of the Rayleigh step {:.4e} s)",
+                scenario.name, summary.particles, summary.steps, summary.dt_s,
+                summary.dt_fraction_of_rayleigh, summary.rayleigh_dt_s);
+            println!(
+                "adhered mass {:.6} kg ({} particles), contact mass {:.6} kg",
+                r.adhered_mass_kg, r.adhered_count, r.contact_mass_kg
+            );
+            for (zone, c) in &r.adhered_by_zone {
+                println!("  adhered from {zone}: {c}");
+            }
+            println!(
+                "wall time {:.2} s, {:.3e} particle-steps/s; outputs in {}",
+                summary.wall_time_s,
+                summary.particle_steps_per_s,
+                out.display()
+            );
+            Ok(())
+        }
+        Err(RunError::Stopped(d)) => Err(anyhow::Error::new(SimulationStopped(format!(
+            "{d}\n(summary and last checkpoint in {})",
+            out.display()
+        )))),
+        Err(e @ RunError::Invalid(_)) | Err(e @ RunError::Engine(_)) => Err(input(e.to_string())),
+        Err(e) => Err(e.into()),
+    }
+}
+
+pub fn bed_cmd(args: BedArgs) -> anyhow::Result<()> {
+    match args.command {
+        BedCommand::Make {
+            scenario,
+            out,
+            settle_friction,
+        } => {
+            let s = load_scenario(&scenario)?;
+            if !(settle_friction.is_finite() && settle_friction >= 0.0) {
+                return Err(input(format!(
+                    "--settle-friction = {settle_friction}: allowed >= 0"
+                )));
+            }
+            let b = bed::make(&s, settle_friction).map_err(|e| input(e.to_string()))?;
+            b.save(&out)?;
+            let r = &b.report;
+            println!(
+                "bed: {} particles, height {} m, bulk density {:.1} kg/m³ (target {:.1}), solid \
+                 fraction {:.4}, coordination number {:.2}, settled {:.3} s in {} steps → {}",
+                r.particles,
+                r.height_m,
+                r.bulk_density,
+                r.target_bulk_density,
+                r.solid_fraction,
+                r.coordination_number,
+                r.settle_time_s,
+                r.settle_steps,
+                out.display()
+            );
+            Ok(())
+        }
+    }
+}
