@@ -85,6 +85,8 @@ pub struct SideView<'a> {
     pub shade: bool,
     /// Background colour of the plot area (RGB).
     pub background: [u8; 3],
+    /// Horizontal and vertical axis labels with units (default `x (m)`, `z (m)`).
+    pub axis_labels: (String, String),
 }
 
 /// Free margin left of the axis area (px).
@@ -131,6 +133,7 @@ impl<'a> SideView<'a> {
             view_from: ViewFrom::NegativeY,
             shade: true,
             background: [255, 255, 255],
+            axis_labels: ("x (m)".to_string(), "z (m)".to_string()),
         }
     }
 
@@ -342,6 +345,7 @@ impl Figure for SideView<'_> {
             .shrink((LEFT_MARGIN_PX, top), (LEFT_PX + pw, ph + BOTTOM_PX));
         let x_show = (self.world.x.0, self.world.x.0 + pw as f64 * self.pixel_size);
         let z_show = (self.world.z.0, self.world.z.0 + ph as f64 * self.pixel_size);
+        let (x_span, z_span) = (x_show.1 - x_show.0, z_show.1 - z_show.0);
         let mut chart = ChartBuilder::on(&area)
             .x_label_area_size(BOTTOM_PX)
             .y_label_area_size(LEFT_PX)
@@ -361,14 +365,14 @@ impl Figure for SideView<'_> {
         chart
             .configure_mesh()
             .disable_mesh()
-            .x_desc("x (m)")
-            .y_desc("z (m)")
+            .x_desc(self.axis_labels.0.as_str())
+            .y_desc(self.axis_labels.1.as_str())
             .axis_desc_style(font::text(LABEL_PX))
             .label_style(font::text(TICK_PX))
             .x_labels(10)
             .y_labels(8)
-            .x_label_formatter(&|v| style::format_value(*v, 3))
-            .y_label_formatter(&|v| style::format_value(*v, 3))
+            .x_label_formatter(&|v| style::format_value(style::snap_zero(*v, x_span), 3))
+            .y_label_formatter(&|v| style::format_value(style::snap_zero(*v, z_span), 3))
             .draw()?;
         chart.draw_series(std::iter::once(Rectangle::new(
             [(x_show.0, z_show.0), (x_show.1, z_show.1)],

@@ -103,6 +103,16 @@ pub(crate) fn y_category_labels<DB: DrawingBackend>(
 
 /// Formats a tick or level value with up to `sig` significant digits, no trailing zeros,
 /// scientific notation for very large or small magnitudes.
+/// A tick value that is zero up to round-off of a range `span` (e.g. −5.55e−17 on an axis
+/// from −0.5 to 0.25) is shown as 0.
+pub(crate) fn snap_zero(v: f64, span: f64) -> f64 {
+    if v.abs() <= 1e-9 * span.abs() {
+        0.0
+    } else {
+        v
+    }
+}
+
 pub(crate) fn format_value(v: f64, sig: usize) -> String {
     if v == 0.0 || !v.is_finite() {
         return if v == 0.0 { "0".into() } else { v.to_string() };

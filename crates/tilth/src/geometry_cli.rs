@@ -42,6 +42,10 @@ struct ExportArgs {
     /// JSON file overriding fields of the tiller's parameters (SI units: m, rad).
     #[arg(long)]
     params: Option<PathBuf>,
+    /// Also draw pictures of the tool: `<stem>_side.png` (seen from −y) and `<stem>_front.png`
+    /// (seen from +x), parts in distinct colours, sidelong blade regions highlighted.
+    #[arg(long)]
+    png: Option<PathBuf>,
     /// Largest triangle edge (m); overrides the parameters' max_edge (default 0.008).
     #[arg(long, allow_hyphen_values = true)]
     max_edge: Option<f64>,
@@ -130,6 +134,11 @@ fn export(a: ExportArgs) -> anyhow::Result<()> {
         "bounding box: x [{:.4}, {:.4}] y [{:.4}, {:.4}] z [{:.4}, {:.4}] m",
         bb.min.x, bb.max.x, bb.min.y, bb.max.y, bb.min.z, bb.max.z
     );
+    if let Some(png) = &a.png {
+        for f in draw(png, &chosen)? {
+            println!("wrote {}", f.display());
+        }
+    }
     if a.split {
         for &(_, m) in &chosen {
             let f = part_path(&a.out, m.name());
@@ -151,4 +160,70 @@ fn part_path(out: &Path, part: &str) -> PathBuf {
         .map(|s| s.to_string_lossy().into_owned())
         .unwrap_or_else(|| "tiller".into());
     out.with_file_name(format!("{stem}_{part}.stl"))
+}
+
+/// Pictures of the posed tool: every triangle drawn as a disc at its centroid (radius: its
+/// largest corner distance), coloured by part (sidelong blade regions a step higher), and
+/// depth-sorted, so the picture shows the solid shape from the side and from the front.
+fn draw(png: &Path, chosen: &[(usize, &Mesh)]) -> anyhow::Result<Vec<PathBuf>> {
+    use tilth_plot::{particle_side_view, SideView, WorldBox};
+    let (mut x, mut y, mut z, mut r, mut c) = (vec![], vec![], vec![], vec![], vec![]);
+    for (k, (_, m)) in chosen.iter().enumerate() {
+        let sidelong = m.region_index("sidelong");
+        for t in 0..m.triangle_count() {
+            let [a, b, d] = m.triangle_corners(t);
+            let g = (a + b + d) / 3.0;
+            x.push(g.x);
+            y.push(g.y);
+            z.push(g.z);
+            r.push((a - g).length().max((b - g).length()).max((d - g).length()));
+            let highlight = sidelong.is_some_and(|s| m.regions()[t] == s);
+            c.push(k as f64 + if highlight { 0.5 } else { 0.0 });
+        }
+    }
+    if x.is_empty() {
+        return Ok(Vec::new());
+    }
+    let span = |v: &[f64]| {
+        let lo = v.iter().cloned().fold(f64::INFINITY, f64::min);
+        let hi = v.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+        let pad = 0.05 * (hi - lo).max(1e-3);
+        (lo - pad, hi + pad)
+    };
+    let names: Vec<&str> = chosen.iter().map(|(_, m)| m.name()).collect();
+    let label = format!("part: {} (+0.5 = sidelong)", names.join(" / "));
+    let stem = png.with_extension("");
+    let mut written = Vec::new();
+    // side view: x right, z up, seen from −y; front view: y right, z up, seen from +x
+    let neg_x: Vec<f64> = x.iter().map(|v| -v).collect();
+    for (suffix, h, depth, title, h_label) in [
+        ("side", &x, &y, "Rotary tiller, side view (x–z)", "x (m)"),
+        (
+            "front",
+            &y,
+            &neg_x,
+            "Rotary tiller, front view (y–z)",
+            "y (m)",
+        ),
+    ] {
+        let mut v = SideView::new(
+            h,
+            depth,
+            &z,
+            &r,
+            WorldBox {
+                x: span(h),
+                z: span(&z),
+            },
+        );
+        v.title = title.to_string();
+        v.axis_labels = (h_label.to_string(), "z (m)".to_string());
+        v.color_values = Some(&c);
+        v.color_label = label.clone();
+        v.color_range = Some((0.0, (chosen.len() as f64 - 0.5).max(0.5)));
+        let f = PathBuf::from(format!("{}_{suffix}.png", stem.display()));
+        particle_side_view(&f, &v).with_context(|| format!("writing {}", f.display()))?;
+        written.push(f);
+    }
+    Ok(written)
 }
