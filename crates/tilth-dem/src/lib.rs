@@ -17,6 +17,7 @@
 //! - [`world`]: the [`World`] that owns all of it; [`bench`]: the standard performance cases.
 
 pub mod bench;
+pub mod bodies;
 mod cells;
 pub mod diagnostics;
 pub mod domain;

@@ -1,0 +1,500 @@
+//! Moving rigid bodies made of triangle meshes — the tools (SPEC §4).
+//!
+//! A [`Body`] is a set of [`BodyPart`]s (one mesh each, in the body frame, with a material) that
+//! move together along a [`MotionSchedule`]; the world pose at time t is
+//! `translate(placement) ∘ schedule.pose_at(t)`. A rigid tool is never re-binned: its meshes and
+//! their BVHs stay in the body frame, and particles are transformed into it.
+//!
+//! Contacts. Candidate (particle, body, part) triples are listed when the particle's surface is
+//! within `skin` of the part (BVH query in the body frame). The list is rebuilt whenever the
+//! particle neighbour list is rebuilt, or when the body has moved so far since the last build
+//! that a candidate could be missed: a bound on the displacement of any body point,
+//! |ΔT| + θ·ρ (ΔT the translation of the body origin, θ the rotation angle, ρ the largest
+//! distance of a vertex from the body origin), plus half the particle skin (the most a particle
+//! moves between particle rebuilds) must stay below the body skin. Every step each candidate
+//! asks its mesh for the contacts of the sphere (one per touched smooth surface patch,
+//! `tilth_geom::Mesh::sphere_contacts`) and runs the particle–geometry law of its materials
+//! with the body's velocity at the contact point (v + ω × r). Tangential history is kept per
+//! (particle id, body, part, surface patch), so it carries across the triangles of one
+//! smooth surface and survives rebuilds and particle sorting.
+//!
+//! Loads (SPEC §4): per part, the force the particles exert (N), the torque about the body's
+//! reference point (the current position of the tool-frame origin, e.g. the rotor centre)
+//! (N m), and the power F·v at the contact points (W), integrated in time (J). Rolling
+//! resistance torque is excluded from the loads unless `include_rolling_in_loads` is set
+//! (EDEM does the same).
+
+use glam::DVec3;
+use rayon::prelude::*;
+use tilth_contact::{ContactForces, ContactGeometry, ContactHistory};
+use tilth_geom::{Mesh, MeshContact, MotionSchedule, Pose};
+
+use crate::forces::{Accumulators, Kernel, Violation};
+
+/// Most smooth-surface patches one particle can touch on one part at a time (a concave corner
+/// of three faces needs 3).
+pub const MAX_PATCHES: usize = 4;
+
+/// One mesh of a body, with its material and the loads it felt at the last force evaluation.
+#[derive(Clone, Debug)]
+pub struct BodyPart {
+    /// Name for reports (e.g. `blades`).
+    pub name: String,
+    /// The mesh in the body frame (m).
+    pub mesh: Mesh,
+    /// Index into the material table.
+    pub material: u16,
+    /// Force the particles exert on the part (N), world frame.
+    pub force: DVec3,
+    /// Torque of those forces about the body's reference point (N m).
+    pub torque: DVec3,
+    /// Power delivered to the particles by the part, Σ −F·v_contact (W).
+    pub power: f64,
+    /// Work done on the particles since the start (J): ∫ power dt.
+    pub work: f64,
+}
+
+impl BodyPart {
+    pub fn new(name: impl Into<String>, mesh: Mesh, material: u16) -> BodyPart {
+        BodyPart {
+            name: name.into(),
+            mesh,
+            material,
+            force: DVec3::ZERO,
+            torque: DVec3::ZERO,
+            power: 0.0,
+            work: 0.0,
+        }
+    }
+}
+
+/// A rigid body following a prescribed schedule.
+#[derive(Clone, Debug)]
+pub struct Body {
+    pub name: String,
+    pub parts: Vec<BodyPart>,
+    /// Motion in the tool frame (pose(0) = identity).
+    pub schedule: MotionSchedule,
+    /// World position of the tool-frame origin at t = 0 (m).
+    pub placement: DVec3,
+    /// Add rolling-resistance torque to the part torques (default false, as EDEM).
+    pub include_rolling_in_loads: bool,
+    /// Largest distance of a vertex from the body origin, body frame (m).
+    rho: f64,
+}
+
+impl Body {
+    pub fn new(
+        name: impl Into<String>,
+        parts: Vec<BodyPart>,
+        schedule: MotionSchedule,
+        placement: DVec3,
+    ) -> Body {
+        let rho = parts
+            .iter()
+            .flat_map(|p| p.mesh.vertices().iter())
+            .map(|v| v.length())
+            .fold(0.0, f64::max);
+        Body {
+            name: name.into(),
+            parts,
+            schedule,
+            placement,
+            include_rolling_in_loads: false,
+            rho,
+        }
+    }
+
+    /// World pose at time `t` (s).
+    pub fn pose_at(&self, t: f64) -> Pose {
+        Pose::from_translation(self.placement).compose(&self.schedule.pose_at(t))
+    }
+
+    /// Velocity (m/s) of the body point at world position `x` at time `t`.
+    pub fn velocity_at(&self, t: f64, x: DVec3) -> DVec3 {
+        self.schedule.point_velocity(t, x - self.placement)
+    }
+
+    /// Angular velocity (rad/s) at time `t`.
+    pub fn angular_velocity(&self, t: f64) -> DVec3 {
+        self.schedule.angular_velocity(t)
+    }
+
+    /// The body's reference point at `t`: the world position of the tool-frame origin (m).
+    pub fn reference_point(&self, t: f64) -> DVec3 {
+        self.pose_at(t).transform_point(DVec3::ZERO)
+    }
+
+    /// Total force on the body (N).
+    pub fn force(&self) -> DVec3 {
+        self.parts.iter().map(|p| p.force).sum()
+    }
+
+    /// Total torque about the reference point (N m).
+    pub fn torque(&self) -> DVec3 {
+        self.parts.iter().map(|p| p.torque).sum()
+    }
+
+    /// Total power delivered to the particles (W).
+    pub fn power(&self) -> f64 {
+        self.parts.iter().map(|p| p.power).sum()
+    }
+
+    /// Upper bound of the displacement of any body point between poses `a` and `b` (m):
+    /// |ΔT| + θ·ρ.
+    fn displacement_bound(&self, a: &Pose, b: &Pose) -> f64 {
+        let dt = (b.translation - a.translation).length();
+        let rel = b.rotation * a.rotation.inverse();
+        let theta = 2.0 * rel.w.abs().min(1.0).acos();
+        dt + theta * self.rho
+    }
+}
+
+/// One (particle, body, part) candidate with its per-patch histories.
+#[derive(Clone, Copy, Debug, Default, serde::Serialize, serde::Deserialize)]
+struct Candidate {
+    slot: u32,
+    id: u32,
+    body: u16,
+    part: u16,
+    patches: u8,
+    patch: [u32; MAX_PATCHES],
+    history: [ContactHistory; MAX_PATCHES],
+}
+
+/// What one candidate contributed in the last force evaluation.
+#[derive(Clone, Copy, Debug, Default)]
+struct CandidateOut {
+    force: DVec3,
+    torque: DVec3,
+    rolling: DVec3,
+    elastic: f64,
+    /// Load on the part: force (N), torque about the reference point (N m), power (W).
+    load_force: DVec3,
+    load_torque: DVec3,
+    power: f64,
+    /// Summed signed normal force (N) and the triangle of the deepest contact.
+    normal_force: f64,
+    triangle: u32,
+    touching: bool,
+    overlap: f64,
+    violation: f64,
+}
+
+/// A particle in contact with a body part at the last force evaluation (for sensors).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BodyContact {
+    pub slot: usize,
+    pub id: u32,
+    pub body: usize,
+    pub part: usize,
+    /// Triangle of the deepest contact (index into the part's mesh).
+    pub triangle: u32,
+    /// Signed normal force summed over the contacts (N), repulsive positive.
+    pub normal_force: f64,
+    /// Largest overlap (m).
+    pub overlap: f64,
+}
+
+/// What a checkpoint keeps of the bodies: contact histories and the work done per part.
+#[derive(Clone, Debug, Default, serde::Serialize, serde::Deserialize)]
+pub struct SavedBodies {
+    candidates: Vec<Candidate>,
+    work: Vec<Vec<f64>>,
+}
+
+/// Candidate list and its rebuild state.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct BodyContacts {
+    cand: Vec<Candidate>,
+    out: Vec<CandidateOut>,
+    old: Vec<(u64, Candidate)>,
+    near: Vec<u32>,
+    /// Poses of the bodies at the last build.
+    built_at: Vec<Pose>,
+    pub skin: f64,
+    pub needs_build: bool,
+    /// Work per part of a restored checkpoint, applied as the bodies are added again.
+    saved_work: Vec<Vec<f64>>,
+}
+
+fn key(id: u32, body: u16, part: u16) -> u64 {
+    ((id as u64) << 32) | ((body as u64) << 16) | part as u64
+}
+
+impl BodyContacts {
+    /// Whether the candidate list must be rebuilt before evaluating forces at time `t`, given
+    /// the particle skin (particles move at most half of it between particle rebuilds).
+    pub fn due(&self, bodies: &[Body], t: f64, particle_skin: f64) -> bool {
+        if self.needs_build || self.built_at.len() != bodies.len() {
+            return true;
+        }
+        bodies.iter().zip(&self.built_at).any(|(b, p0)| {
+            b.displacement_bound(p0, &b.pose_at(t)) + 0.5 * particle_skin >= self.skin
+        })
+    }
+
+    /// Rebuild the candidates at time `t`, carrying histories over by (particle id, body, part).
+    pub fn build(&mut self, k: &Kernel, ids: &[u32], bodies: &[Body], t: f64) {
+        self.old.clear();
+        for c in &self.cand {
+            if c.patches > 0 {
+                self.old.push((key(c.id, c.body, c.part), *c));
+            }
+        }
+        self.old.sort_unstable_by_key(|e| e.0);
+        self.cand.clear();
+        self.built_at.clear();
+        for (b, body) in bodies.iter().enumerate() {
+            let pose = body.pose_at(t);
+            self.built_at.push(pose);
+            for (q, part) in body.parts.iter().enumerate() {
+                let bb = part.mesh.bounding_box();
+                for i in 0..k.pos.len() {
+                    let reach = k.radius[i] + self.skin;
+                    let x = pose.inverse_transform_point(k.pos[i]);
+                    if x.cmplt(bb.min - DVec3::splat(reach)).any()
+                        || x.cmpgt(bb.max + DVec3::splat(reach)).any()
+                    {
+                        continue;
+                    }
+                    part.mesh.triangles_near(x, reach, &mut self.near);
+                    if self.near.is_empty() {
+                        continue;
+                    }
+                    let kk = key(ids[i], b as u16, q as u16);
+                    let mut c = match self.old.binary_search_by_key(&kk, |e| e.0) {
+                        Ok(at) => self.old[at].1,
+                        Err(_) => Candidate::default(),
+                    };
+                    c.slot = i as u32;
+                    c.id = ids[i];
+                    c.body = b as u16;
+                    c.part = q as u16;
+                    self.cand.push(c);
+                }
+            }
+        }
+        // deterministic order: by particle slot, then body, then part
+        self.cand.sort_unstable_by_key(|c| {
+            ((c.slot as u64) << 32) | ((c.body as u64) << 16) | c.part as u64
+        });
+        self.out.clear();
+        self.out.resize(self.cand.len(), CandidateOut::default());
+        self.needs_build = false;
+    }
+
+    /// The state a checkpoint keeps.
+    pub fn save(&self, bodies: &[Body]) -> SavedBodies {
+        SavedBodies {
+            candidates: self
+                .cand
+                .iter()
+                .filter(|c| c.patches > 0)
+                .copied()
+                .collect(),
+            work: bodies
+                .iter()
+                .map(|b| b.parts.iter().map(|p| p.work).collect())
+                .collect(),
+        }
+    }
+
+    /// Takes the histories of a checkpoint; they are carried over at the next build (by
+    /// particle id, body and part), once the bodies have been added again.
+    pub fn load(&mut self, saved: SavedBodies) {
+        self.cand = saved.candidates;
+        self.out = vec![CandidateOut::default(); self.cand.len()];
+        self.saved_work = saved.work;
+        self.needs_build = true;
+    }
+
+    /// Gives body number `index` the work of a restored checkpoint.
+    pub fn restore_work(&mut self, index: usize, body: &mut Body) {
+        if let Some(w) = self.saved_work.get(index) {
+            for (p, &w) in body.parts.iter_mut().zip(w) {
+                p.work = w;
+            }
+        }
+    }
+
+    /// Number of candidates.
+    pub fn len(&self) -> usize {
+        self.cand.len()
+    }
+
+    /// Particles touching a body at the last force evaluation.
+    pub fn touching(&self) -> impl Iterator<Item = BodyContact> + '_ {
+        self.cand
+            .iter()
+            .zip(&self.out)
+            .filter(|(_, o)| o.touching)
+            .map(|(c, o)| BodyContact {
+                slot: c.slot as usize,
+                id: c.id,
+                body: c.body as usize,
+                part: c.part as usize,
+                triangle: o.triangle,
+                normal_force: o.normal_force,
+                overlap: o.overlap,
+            })
+    }
+}
+
+/// Contact of one candidate with its part at time `t` (pose and velocities of the body there).
+fn candidate_forces(
+    k: &Kernel,
+    body: &Body,
+    pose: &Pose,
+    t: f64,
+    c: &mut Candidate,
+    scratch: &mut Vec<MeshContact>,
+) -> CandidateOut {
+    let i = c.slot as usize;
+    let part = &body.parts[c.part as usize];
+    let r = k.radius[i];
+    let x_body = pose.inverse_transform_point(k.pos[i]);
+    part.mesh.sphere_contacts(x_body, r, 0.0, scratch);
+    let law = &k.laws[k.material[i] as usize * k.nm + part.material as usize];
+    let reference = pose.transform_point(DVec3::ZERO);
+    let omega_b = body.angular_velocity(t);
+    let wi = k.omega[i];
+    let mut out = CandidateOut::default();
+    let mut new_patch = [0u32; MAX_PATCHES];
+    let mut new_hist = [ContactHistory::default(); MAX_PATCHES];
+    let mut kept = 0usize;
+    let mut deepest = f64::NEG_INFINITY;
+    for mc in scratch.iter() {
+        let delta = r - mc.distance;
+        let n = pose.transform_vector(mc.normal);
+        let xc = pose.transform_point(mc.point);
+        let arm = mc.distance;
+        let v_tool = body.velocity_at(t, xc);
+        let geometry = ContactGeometry {
+            delta,
+            normal: n,
+            r_star: r,
+            m_star: k.mass[i],
+            rel_vel: k.vel[i] - (arm * wi).cross(n) - v_tool,
+            arm_i: arm,
+            arm_j: 0.0,
+            omega_i: wi,
+            omega_j: omega_b,
+            inertia_i: k.inertia[i],
+            inertia_j: f64::INFINITY,
+            dt: k.dt,
+        };
+        let at = (0..c.patches as usize).find(|&s| c.patch[s] == mc.patch);
+        let mut h = at.map_or(ContactHistory::default(), |s| c.history[s]);
+        let Some(f): Option<ContactForces> = law.compute(&geometry, &mut h) else {
+            continue;
+        };
+        if kept < MAX_PATCHES {
+            new_patch[kept] = mc.patch;
+            new_hist[kept] = h;
+            kept += 1;
+        }
+        if delta > k.overlap_limit * r {
+            out.violation = out.violation.max(delta / r);
+        }
+        out.force += f.force;
+        out.torque += f.torque_i;
+        out.rolling += f.rolling_i;
+        out.elastic += f.elastic_energy;
+        out.load_force -= f.force;
+        out.load_torque += (xc - reference).cross(-f.force);
+        if body.include_rolling_in_loads {
+            out.load_torque -= f.rolling_i;
+        }
+        out.power += f.force.dot(v_tool);
+        out.normal_force += f.normal_force;
+        out.touching = true;
+        if delta > deepest {
+            deepest = delta;
+            out.triangle = mc.triangle;
+            out.overlap = delta;
+        }
+    }
+    c.patches = kept as u8;
+    c.patch = new_patch;
+    c.history = new_hist;
+    out
+}
+
+/// Body forces at time `t`: adds to the particle accumulators, fills the part loads.
+/// Candidates are evaluated in parallel into per-candidate buffers and summed in candidate
+/// order, so the result is the same for any thread count.
+pub(crate) fn body_forces(
+    k: &Kernel,
+    bodies: &mut [Body],
+    bc: &mut BodyContacts,
+    t: f64,
+    acc: Accumulators,
+    mut v: Violation,
+    parallel: bool,
+) -> Violation {
+    let poses: Vec<Pose> = bodies.iter().map(|b| b.pose_at(t)).collect();
+    let bodies_ro: &[Body] = bodies;
+    let eval = |(c, o): (&mut Candidate, &mut CandidateOut), scratch: &mut Vec<MeshContact>| {
+        *o = candidate_forces(
+            k,
+            &bodies_ro[c.body as usize],
+            &poses[c.body as usize],
+            t,
+            c,
+            scratch,
+        );
+    };
+    let BodyContacts { cand, out, .. } = bc;
+    if parallel {
+        cand.par_iter_mut()
+            .zip(out.par_iter_mut())
+            .with_min_len(256)
+            .for_each_init(|| Vec::with_capacity(8), |s, pair| eval(pair, s));
+    } else {
+        let mut s = Vec::with_capacity(8);
+        for pair in cand.iter_mut().zip(out.iter_mut()) {
+            eval(pair, &mut s);
+        }
+    }
+    for b in bodies.iter_mut() {
+        for p in &mut b.parts {
+            p.force = DVec3::ZERO;
+            p.torque = DVec3::ZERO;
+            p.power = 0.0;
+        }
+    }
+    let Accumulators {
+        force,
+        torque,
+        rolling,
+        elastic,
+    } = acc;
+    for (c, o) in cand.iter().zip(out.iter()) {
+        if !o.touching {
+            continue;
+        }
+        let i = c.slot as usize;
+        force[i] += o.force;
+        torque[i] += o.torque;
+        rolling[i] += o.rolling;
+        elastic[i] += o.elastic;
+        let p = &mut bodies[c.body as usize].parts[c.part as usize];
+        p.force += o.load_force;
+        p.torque += o.load_torque;
+        p.power += o.power;
+        if o.violation > 0.0 {
+            v.record(o.violation, i, None);
+        }
+    }
+    v
+}
+
+/// Adds power × dt to every part's work (J).
+pub(crate) fn integrate_work(bodies: &mut [Body], dt: f64) {
+    for b in bodies {
+        for p in &mut b.parts {
+            p.work += p.power * dt;
+        }
+    }
+}

@@ -1,0 +1,66 @@
+//! Shared set-ups of the engine's physics tests.
+#![allow(dead_code)]
+
+use tilth_dem::{
+    DVec3, Domain, Interaction, Material, MaterialTable, NormalModel, RollingModel, World,
+    WorldConfig,
+};
+
+/// A stiff test material (G = 1 GPa) so that overlaps stay small at 2 m/s.
+pub const STIFF: Material = Material {
+    density: 2500.0,
+    poisson: 0.25,
+    shear_modulus: 1.0e9,
+};
+/// The paper's soil (SPEC §2).
+pub const SOIL: Material = Material {
+    density: 1850.0,
+    poisson: 0.38,
+    shear_modulus: 1.0e6,
+};
+
+/// Young's modulus E = 2G(1+ν) (Pa).
+pub fn youngs(m: &Material) -> f64 {
+    2.0 * m.shear_modulus * (1.0 + m.poisson)
+}
+
+/// E* of a pair (Pa), SPEC §3. Pass the same material twice for like pairs.
+pub fn e_star(a: &Material, b: &Material) -> f64 {
+    1.0 / ((1.0 - a.poisson.powi(2)) / youngs(a) + (1.0 - b.poisson.powi(2)) / youngs(b))
+}
+
+/// Sphere mass (kg).
+pub fn mass(m: &Material, r: f64) -> f64 {
+    m.density * 4.0 / 3.0 * std::f64::consts::PI * r.powi(3)
+}
+
+pub fn hertz(e: f64, mu_s: f64, mu_r: f64) -> Interaction {
+    Interaction {
+        restitution: e,
+        static_friction: mu_s,
+        rolling_friction: mu_r,
+        normal: NormalModel::Hertz,
+        cohesion: None,
+        rolling: if mu_r > 0.0 {
+            RollingModel::Cdt
+        } else {
+            RollingModel::None
+        },
+    }
+}
+
+/// A world of one material in a closed or open box `[-l, l]³` without gravity.
+pub fn world(m: Material, inter: Interaction, half: f64, periodic: [bool; 3]) -> World {
+    let table = MaterialTable::single(m, inter).unwrap();
+    let d = Domain::new(DVec3::splat(-half), DVec3::splat(half), periodic).unwrap();
+    let mut c = WorldConfig::new(d);
+    c.gravity = DVec3::ZERO;
+    World::new(c, table).unwrap()
+}
+
+/// Hertz contact duration of an elastic impact (Johnson 1985, Contact Mechanics, Eq. 11.24):
+/// t = 2.9432 (15 m*/(16 E* √R*))^{2/5} v^{-1/5} (s), v the approach speed (m/s).
+/// The constant is 2·∫₀¹ dx/√(1 − x^{5/2}) = 2.94327.
+pub fn hertz_duration(m_star: f64, e_star: f64, r_star: f64, v: f64) -> f64 {
+    2.943_27 * (15.0 * m_star / (16.0 * e_star * r_star.sqrt())).powf(0.4) * v.powf(-0.2)
+}
