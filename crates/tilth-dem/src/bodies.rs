@@ -318,11 +318,6 @@ impl BodyContacts {
         }
     }
 
-    /// Number of candidates.
-    pub fn len(&self) -> usize {
-        self.cand.len()
-    }
-
     /// Particles touching a body at the last force evaluation.
     pub fn touching(&self) -> impl Iterator<Item = BodyContact> + '_ {
         self.cand

@@ -5,10 +5,12 @@ pub mod bed;
 pub mod build;
 pub mod output;
 pub mod patch;
+pub mod pictures;
 pub mod run;
 pub mod scenario;
 pub mod sensors;
 pub mod shipped;
+pub mod tools;
 mod validate;
 pub mod zones;
 

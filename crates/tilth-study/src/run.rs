@@ -14,11 +14,11 @@ use std::time::Instant;
 
 use serde::{Deserialize, Serialize};
 use tilth_dem::world::{Checkpoint, Other};
-use tilth_dem::{DemError, Diagnosis, World};
+use tilth_dem::{DVec3, DemError, Diagnosis, World};
 
 use crate::bed::{self, Bed, BedError};
 use crate::build;
-use crate::output::{self, FrameSet, OutputError, ParticleFrame, Summary, TimeSeries};
+use crate::output::{self, FrameSet, MeshFrame, OutputError, ParticleFrame, Summary, TimeSeries};
 use crate::scenario::Scenario;
 use crate::sensors::adhesion::{marked_mass, ClusterFinder, TOUCHES_STATIC, TOUCHES_TOOL};
 use crate::zones::Zones;
@@ -94,10 +94,58 @@ struct Plan {
     fraction: f64,
     zones: Zones,
     zone_names: Vec<String>,
+    /// Global part index of (body, part), and the part and region names.
+    part_index: Vec<Vec<usize>>,
+    part_names: Vec<String>,
+    region_names: Vec<String>,
+    /// Body whose torque about its rotation axis is reported (the rotor), and that axis.
+    rotor: Option<(usize, DVec3)>,
+    shell_distance: f64,
+    /// Picture times still to draw (s) and the region shown.
+    pictures: Vec<f64>,
+    view: ((f64, f64), (f64, f64)),
 }
 
 fn plan(s: &Scenario, world: &mut World) -> Result<Plan, RunError> {
     let ts = world.time_step(s.time.step_fraction)?;
+    let mut part_index = Vec::new();
+    let mut part_names: Vec<String> = Vec::new();
+    let mut region_names: Vec<String> = Vec::new();
+    let mut rotor = None;
+    for (b, body) in world.bodies().iter().enumerate() {
+        let mut idx = Vec::new();
+        for part in &body.parts {
+            let k = match part_names.iter().position(|n| *n == part.name) {
+                Some(k) => k,
+                None => {
+                    part_names.push(part.name.clone());
+                    part_names.len() - 1
+                }
+            };
+            idx.push(k);
+            for r in part.mesh.region_names() {
+                if r != "surface" && !region_names.contains(r) {
+                    region_names.push(r.clone());
+                }
+            }
+        }
+        part_index.push(idx);
+        if rotor.is_none() {
+            if let Some(seg) = body
+                .schedule
+                .segments()
+                .iter()
+                .find(|g| g.angular_velocity != DVec3::ZERO)
+            {
+                rotor = Some((b, seg.angular_velocity.normalize()));
+            }
+        }
+    }
+    let domain_top = world.config().domain.hi.z;
+    let view = (
+        (0.0, s.bin.size[0]),
+        (0.0, domain_top.min(s.bin.size[2] * 3.0).max(s.bin.size[2])),
+    );
     let zones = match s.zones.layout.as_str() {
         "paper" => {
             let h = s.bed.as_ref().map_or(s.bin.size[2], |b| b.height);
@@ -114,12 +162,21 @@ fn plan(s: &Scenario, world: &mut World) -> Result<Plan, RunError> {
         });
     }
     let zone_names = zones.boxes.iter().map(|b| b.name.clone()).collect();
+    let mut pictures = s.output.pictures.clone();
+    pictures.sort_by(f64::total_cmp);
     Ok(Plan {
         dt: ts.dt,
         rayleigh: ts.rayleigh,
         fraction: ts.fraction,
         zones,
         zone_names,
+        part_index,
+        part_names,
+        region_names,
+        rotor,
+        shell_distance: s.sensors.shell_distance,
+        pictures,
+        view,
     })
 }
 
@@ -127,6 +184,12 @@ fn plan(s: &Scenario, world: &mut World) -> Result<Plan, RunError> {
 struct Reading {
     adhered_mass: f64,
     contact_mass: f64,
+    shell_mass: f64,
+    adhered_by_part: Vec<u64>,
+    adhered_by_region: Vec<u64>,
+    force: DVec3,
+    torque_axis: f64,
+    power: f64,
     adhered_by_zone: Vec<u64>,
     occupancy: Vec<u64>,
     kinetic: f64,
@@ -141,15 +204,18 @@ fn read_sensors(world: &World, plan: &Plan, finder: &mut ClusterFinder) -> Readi
     let mut flags = vec![0u8; n];
     let contacts = world.contacts();
     let mut edges = Vec::new();
-    let n_walls = world.walls().len();
     for c in &contacts {
         if c.normal_force == 0.0 {
             continue;
         }
         match c.other {
             Other::Particle { slot, .. } => edges.push((c.slot_i as u32, slot as u32)),
-            Other::Wall(w) if w < n_walls => flags[c.slot_i] |= TOUCHES_STATIC,
-            Other::Wall(_) => flags[c.slot_i] |= TOUCHES_TOOL,
+            Other::Wall(_) => flags[c.slot_i] |= TOUCHES_STATIC,
+        }
+    }
+    for c in world.body_contacts() {
+        if c.normal_force != 0.0 {
+            flags[c.slot] |= TOUCHES_TOOL;
         }
     }
     let mut adhered = Vec::new();
@@ -162,12 +228,66 @@ fn read_sensors(world: &World, plan: &Plan, finder: &mut ClusterFinder) -> Readi
             adhered_by_zone[z - 1] += 1;
         }
     }
+    // Attribution to the nearest part and region, and the shell (surface within d of a tool).
+    let t = world.time();
+    let poses: Vec<_> = world.bodies().iter().map(|b| b.pose_at(t)).collect();
+    let mut adhered_by_part = vec![0u64; plan.part_names.len()];
+    let mut adhered_by_region = vec![0u64; plan.region_names.len()];
+    let mut in_shell = vec![false; n];
+    for i in 0..n {
+        let r = p.radius[i];
+        // adhered particles can sit several layers away from the surface they stick to
+        let reach = if adhered[i] {
+            r + 20.0 * r
+        } else {
+            r + plan.shell_distance
+        };
+        let mut best: Option<(f64, usize, usize, u32)> = None;
+        for (b, body) in world.bodies().iter().enumerate() {
+            let x = poses[b].inverse_transform_point(p.pos[i]);
+            for (q, part) in body.parts.iter().enumerate() {
+                let bb = part.mesh.bounding_box();
+                if x.cmplt(bb.min - DVec3::splat(reach)).any()
+                    || x.cmpgt(bb.max + DVec3::splat(reach)).any()
+                {
+                    continue;
+                }
+                if let Some(c) = part.mesh.nearest(x, reach) {
+                    if best.is_none_or(|(d, ..)| c.distance < d) {
+                        best = Some((c.distance, b, q, c.triangle));
+                    }
+                }
+            }
+        }
+        if let Some((d, b, q, tri)) = best {
+            in_shell[i] = d - r <= plan.shell_distance;
+            if adhered[i] {
+                adhered_by_part[plan.part_index[b][q]] += 1;
+                let mesh = &world.bodies()[b].parts[q].mesh;
+                let region = &mesh.region_names()[mesh.regions()[tri as usize] as usize];
+                if let Some(k) = plan.region_names.iter().position(|n| n == region) {
+                    adhered_by_region[k] += 1;
+                }
+            }
+        }
+    }
     let mut occupancy = Vec::new();
     plan.zones
         .occupancy(p.pos.iter().map(|x| x.to_array()), &mut occupancy);
+    let force: DVec3 = world.bodies().iter().map(|b| b.force()).sum();
+    let torque_axis = plan
+        .rotor
+        .map_or(0.0, |(b, axis)| world.bodies()[b].torque().dot(axis));
+    let power = world.bodies().iter().map(|b| b.power()).sum();
     Reading {
         adhered_mass: marked_mass(&p.mass, &adhered),
         contact_mass: marked_mass(&p.mass, &touching),
+        shell_mass: marked_mass(&p.mass, &in_shell),
+        adhered_by_part,
+        adhered_by_region,
+        force,
+        torque_axis,
+        power,
         adhered_by_zone,
         occupancy,
         kinetic: world.energy().kinetic(),
@@ -178,16 +298,23 @@ fn read_sensors(world: &World, plan: &Plan, finder: &mut ClusterFinder) -> Readi
 }
 
 fn columns(plan: &Plan) -> Vec<String> {
-    let zones: Vec<&str> = plan.zone_names.iter().map(String::as_str).collect();
-    output::standard_columns(&[], &[], &zones)
+    fn names(v: &[String]) -> Vec<&str> {
+        v.iter().map(String::as_str).collect()
+    }
+    output::standard_columns(
+        &names(&plan.part_names),
+        &names(&plan.region_names),
+        &names(&plan.zone_names),
+    )
 }
 
 fn row(world: &World, r: &Reading) -> Vec<f64> {
-    let mut v = vec![world.time(), r.adhered_mass, r.contact_mass, 0.0];
+    let mut v = vec![world.time(), r.adhered_mass, r.contact_mass, r.shell_mass];
+    v.extend(r.adhered_by_part.iter().map(|&c| c as f64));
+    v.extend(r.adhered_by_region.iter().map(|&c| c as f64));
     v.extend(r.adhered_by_zone.iter().map(|&c| c as f64));
     v.extend(r.occupancy.iter().map(|&c| c as f64));
-    // tool loads: no tool bodies yet
-    v.extend([0.0, 0.0, 0.0, 0.0, 0.0]);
+    v.extend([r.force.x, r.force.y, r.force.z, r.torque_axis, r.power]);
     v.extend([r.kinetic, r.contacts as f64, r.max_overlap_ratio]);
     v
 }
@@ -206,7 +333,31 @@ fn frame(world: &World, r: &Reading, frames: &mut FrameSet) -> Result<(), Output
         adhered: &r.adhered,
         ..Default::default()
     };
-    frames.write_frame(world.time(), &f, &[])?;
+    let t = world.time();
+    let mut posed = Vec::new();
+    for b in world.bodies() {
+        let pose = b.pose_at(t);
+        for part in &b.parts {
+            let v: Vec<[f64; 3]> = part
+                .mesh
+                .vertices()
+                .iter()
+                .map(|x| pose.transform_point(*x).to_array())
+                .collect();
+            posed.push((part.name.clone(), v, part));
+        }
+    }
+    let meshes: Vec<MeshFrame> = posed
+        .iter()
+        .map(|(name, v, part)| MeshFrame {
+            name,
+            vertices: v,
+            triangles: part.mesh.triangles(),
+            region: Some(part.mesh.regions()),
+            force: None,
+        })
+        .collect();
+    frames.write_frame(t, &f, &meshes)?;
     Ok(())
 }
 
@@ -226,6 +377,15 @@ fn write_checkpoint(
     output::write_atomic(&path, |w| {
         serde_json::to_writer(&mut *w, &file).map_err(std::io::Error::other)
     })?;
+    Ok(())
+}
+
+/// Add the scenario's tools to the world as moving bodies.
+fn add_tools(s: &Scenario, world: &mut World) -> Result<(), RunError> {
+    let tools = crate::tools::build(s).map_err(|e| RunError::Invalid(e.to_string()))?;
+    for b in tools.bodies {
+        world.add_body(b)?;
+    }
     Ok(())
 }
 
@@ -258,17 +418,12 @@ fn fresh_world(s: &Scenario, dir: &Path, obs: &mut dyn Observer) -> Result<World
         bed.save(&dir.join("bed.json"))?;
         bed.add_to(&mut world, build::material_index(s, &spec.material))?;
     }
+    add_tools(s, &mut world)?;
     Ok(world)
 }
 
 /// Run a scenario into `opts.out_dir`; returns the summary (also written as `summary.json`).
 pub fn run(s: &Scenario, opts: &RunOptions, obs: &mut dyn Observer) -> Result<Summary, RunError> {
-    if !s.tools.is_empty() {
-        return Err(RunError::Invalid(
-            "tools: moving tool geometry is not simulated yet in this version; remove [[tools]]"
-                .into(),
-        ));
-    }
     let dir = &opts.out_dir;
     std::fs::create_dir_all(dir).map_err(|e| {
         RunError::Invalid(format!(
@@ -296,9 +451,12 @@ pub fn run(s: &Scenario, opts: &RunOptions, obs: &mut dyn Observer) -> Result<Su
             )));
         }
         world = World::restore(file.world, s.threads)?;
+        add_tools(s, &mut world)?;
         state = file.state;
         let t = world.time();
-        let p = plan(s, &mut world)?;
+        let mut p = plan(s, &mut world)?;
+        let dt = p.dt;
+        p.pictures.retain(|&tp| tp > t + 0.5 * dt);
         series = TimeSeries::resume(dir.join("timeseries.csv"), &columns(&p), t)?;
         frames = if s.output.vtk {
             Some(FrameSet::resume(dir, t)?)
@@ -369,7 +527,7 @@ fn run_loop(
     obs: &mut dyn Observer,
     world: &mut World,
     state: &mut LoopState,
-    plan: Plan,
+    mut plan: Plan,
     series: &mut TimeSeries,
     mut frames: Option<&mut FrameSet>,
     started: Instant,
@@ -403,6 +561,21 @@ fn run_loop(
                 adhered_mass_kg: r.adhered_mass,
                 wall_s: state.wall_before_s + started.elapsed().as_secs_f64(),
             });
+            // pictures due at or before this save time (drawn at the first save at or after)
+            let now = world.time();
+            while plan
+                .pictures
+                .first()
+                .is_some_and(|&tp| tp <= now + 0.5 * plan.dt)
+            {
+                plan.pictures.remove(0);
+                let pics = dir.join("pictures");
+                std::fs::create_dir_all(&pics)
+                    .map_err(|e| RunError::Invalid(format!("{}: {e}", pics.display())))?;
+                let f = pics.join(format!("side_t{now:.3}s.png"));
+                crate::pictures::side_view(&f, world, plan.view.0, plan.view.1)
+                    .map_err(|e| RunError::Invalid(e.to_string()))?;
+            }
             last_reading = Some(r);
             state.next_save += 1;
             if world.steps() >= end {
@@ -453,12 +626,37 @@ fn run_loop(
     if let Some(r) = &last_reading {
         summary.responses.adhered_mass_kg = r.adhered_mass;
         summary.responses.contact_mass_kg = r.contact_mass;
+        summary.responses.shell_mass_kg = r.shell_mass;
+        for (name, &c) in plan.part_names.iter().zip(&r.adhered_by_part) {
+            summary.responses.adhered_by_part.insert(name.clone(), c);
+        }
+        for (name, &c) in plan.region_names.iter().zip(&r.adhered_by_region) {
+            summary.responses.adhered_by_region.insert(name.clone(), c);
+        }
         summary.responses.adhered_count = r.adhered.iter().filter(|&&a| a).count() as u64;
         for (name, &c) in plan.zone_names.iter().zip(&r.adhered_by_zone) {
             summary.responses.adhered_by_zone.insert(name.clone(), c);
         }
     }
     summary.write(&dir.join("summary.json"))?;
+    if finished {
+        let pics = dir.join("pictures");
+        std::fs::create_dir_all(&pics)
+            .map_err(|e| RunError::Invalid(format!("{}: {e}", pics.display())))?;
+        let table = output::read_time_series(&dir.join("timeseries.csv"))?;
+        crate::pictures::series_plots(&pics, &table)
+            .map_err(|e| RunError::Invalid(e.to_string()))?;
+        if !plan.zone_names.is_empty() {
+            let zones: Vec<(String, u64)> = summary
+                .responses
+                .adhered_by_zone
+                .iter()
+                .map(|(k, v)| (k.clone(), *v))
+                .collect();
+            crate::pictures::zone_bars(&pics.join("adhered_by_zone.png"), &zones)
+                .map_err(|e| RunError::Invalid(e.to_string()))?;
+        }
+    }
     match stopped {
         Some(d) => Err(RunError::Stopped(d)),
         None => Ok(summary),

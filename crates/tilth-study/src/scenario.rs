@@ -453,8 +453,11 @@ impl Default for SafetySpec {
     }
 }
 
+/// 0.5: the paper's soil is soft (G = 1 MPa) and strongly cohesive, so that JKR contacts rest
+/// at overlaps of 0.1–0.2 R and dynamic peaks go well beyond; half the radius still catches a
+/// step that is too long.
 fn default_overlap() -> f64 {
-    0.3
+    0.5
 }
 
 impl Scenario {

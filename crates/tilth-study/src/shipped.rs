@@ -3,6 +3,8 @@
 
 /// (name, TOML text) of every shipped scenario.
 pub const SHIPPED: &[(&str, &str)] = &[
+    ("default", include_str!("../../../scenarios/default.toml")),
+    ("tiny", include_str!("../../../scenarios/tiny.toml")),
     ("paper", include_str!("../../../scenarios/paper.toml")),
     ("drop", include_str!("../../../scenarios/drop.toml")),
 ];

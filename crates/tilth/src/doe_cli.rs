@@ -99,6 +99,12 @@ struct AnalyzeArgs {
     /// Write to this file (atomically) instead of stdout.
     #[arg(long, value_name = "FILE")]
     out: Option<PathBuf>,
+    /// Also draw the Pareto chart, predicted vs actual and response-surface contours into DIR.
+    #[arg(long, value_name = "DIR")]
+    plots: Option<PathBuf>,
+    /// Picture format of --plots: png or svg.
+    #[arg(long, default_value = "png")]
+    plot_format: String,
 }
 
 #[derive(clap::Args)]
@@ -290,6 +296,12 @@ fn run_analyze(a: AnalyzeArgs) -> anyhow::Result<()> {
     check_format("format", &a.format, &["text", "json"])?;
     let m = load_fit(&a.fit)?;
     let analysis = Analysis::new(&m, &a.fit.response, a.alpha).map_err(bad)?;
+    if let Some(dir) = &a.plots {
+        check_format("plot-format", &a.plot_format, &["png", "svg"])?;
+        for f in crate::doe_plots::write(dir, &a.plot_format, &m, &analysis, a.alpha)? {
+            eprintln!("wrote {}", f.display());
+        }
+    }
     let text = if a.format == "json" {
         serde_json::to_string_pretty(&analysis)? + "\n"
     } else {

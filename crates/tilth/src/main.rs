@@ -4,7 +4,9 @@
 //! range), 3 a simulation stopped by a diagnosis, 1 anything else.
 
 mod bench_cli;
+mod calibrate_cli;
 mod doe_cli;
+mod doe_plots;
 mod error;
 mod geometry_cli;
 mod run_cli;
@@ -27,6 +29,8 @@ enum Command {
     Run(run_cli::RunArgs),
     /// Soil beds: make and save a settled bed for many runs.
     Bed(run_cli::BedArgs),
+    /// Calibration campaigns: screening → response surface → solution → verification → report.
+    Calibrate(calibrate_cli::CalibrateArgs),
     /// Designed experiments: make designs, analyse responses, solve a fitted model for a target.
     Doe(doe_cli::DoeArgs),
     /// Standard performance cases; prints particle-steps per second.
@@ -42,6 +46,7 @@ fn main() {
     let result = match cli.command {
         Command::Run(args) => run_cli::run_cmd(args),
         Command::Bed(args) => run_cli::bed_cmd(args),
+        Command::Calibrate(args) => calibrate_cli::run(args),
         Command::Doe(args) => doe_cli::run(args),
         Command::Bench(args) => bench_cli::run(args),
         Command::Geometry(args) => geometry_cli::run(args),

@@ -1,0 +1,1148 @@
+//! The campaign driver (SPEC §7, paper §2.3): screening runs → significant factors (the others
+//! held at their middle level) → response-surface runs → quadratic model and ANOVA → candidate
+//! solutions of ŷ = target → verification runs → the chosen set (smallest relative error).
+//!
+//! The campaign directory is the state. [`Campaign::advance`] derives every stage from the
+//! campaign file and the runs' summaries on disk, runs (or submits) what is missing and stops
+//! at the first stage that is not complete, so it can be killed at any moment and called again:
+//! finished runs are never re-run, and the result is the same as an uninterrupted campaign's.
+//!
+//! Layout: `campaign.toml` (copy), `base_scenario.toml` (copy), `runs/<stage>-NNN/`
+//! (`scenario.toml`, `summary.json`, `log.txt`, `status.json`), `state.json`,
+//! `screening.json` and `rsm.json` (tilth-doe analyses), `result.json`, `report.md`,
+//! `report.html`, `report/*.png`.
+
+use crate::config::CampaignConfig;
+use crate::error::{CampaignError, Result};
+use crate::executor::{Dispatch, Executor, Job};
+use crate::patch;
+use crate::result::*;
+use crate::rundir::{self, RunState};
+use crate::stats;
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+use tilth_doe::{Analysis, Design, Factor, FittedModel, ModelKind};
+
+/// Copy of the campaign file inside the campaign directory.
+pub const CAMPAIGN_FILE: &str = "campaign.toml";
+/// Copy of the base scenario inside the campaign directory.
+pub const BASE_FILE: &str = "base_scenario.toml";
+/// The state record.
+pub const STATE_FILE: &str = "state.json";
+/// The screening analysis (tilth-doe JSON).
+pub const SCREENING_FILE: &str = "screening.json";
+/// The response-surface analysis of round 0 (tilth-doe JSON); refinements `rsm-refineN.json`.
+pub const RSM_FILE: &str = "rsm.json";
+/// The result.
+pub const RESULT_FILE: &str = "result.json";
+
+/// One run of a stage.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunSpec {
+    /// `screening-003`.
+    pub name: String,
+    /// 1-based index in its stage.
+    pub index: usize,
+    /// Coded levels of the stage's design factors.
+    pub coded: Vec<f64>,
+    /// Actual value of every campaign factor, file order.
+    pub values: Vec<f64>,
+    /// Scenario seed of the run (when the campaign sets seeds).
+    pub seed: Option<i64>,
+}
+
+/// The runs of one stage.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StagePlan {
+    /// `screening`, `rsm`, `verify`, `refine1-rsm`, `refine1-verify`, …
+    pub name: String,
+    /// Position in the campaign (0 screening, 1 rsm, 2 verify, 3 refine1-rsm, …); run seeds are
+    /// `seeds.runs + 1000·number + index − 1`.
+    pub number: usize,
+    /// Runs in standard order.
+    pub runs: Vec<RunSpec>,
+}
+
+/// A run that failed.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FailedRun {
+    /// Run name.
+    pub name: String,
+    /// Why.
+    pub reason: String,
+    /// Its log file.
+    pub log: PathBuf,
+}
+
+/// Where [`Campaign::advance`] stopped.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Outcome {
+    /// All stages done; the report is written.
+    Finished(Box<CampaignResult>),
+    /// A stage has runs that are not done: submitted to a scheduler, stopped by `max_runs`,
+    /// or no executor was given. The words say which and what to do.
+    Waiting {
+        /// The stage.
+        stage: String,
+        /// Runs not done.
+        pending: Vec<String>,
+        /// What happened and what to do next.
+        message: String,
+    },
+    /// Runs failed; the campaign stops at this stage until they are retried (`run-one`).
+    Failed {
+        /// The stage.
+        stage: String,
+        /// The failed runs with their logs.
+        failed: Vec<FailedRun>,
+    },
+}
+
+/// Options of [`Campaign::advance`].
+#[derive(Debug, Clone, Default)]
+pub struct AdvanceOptions {
+    /// Execute at most this many runs in this call (then stop, as if killed).
+    pub max_runs: Option<usize>,
+    /// Also re-run failed runs.
+    pub retry_failed: bool,
+}
+
+/// One run in `state.json`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RunRecord {
+    /// Run name.
+    pub name: String,
+    /// `pending`, `done` or `failed`.
+    pub state: String,
+    /// Response when done.
+    pub response: Option<f64>,
+    /// Reason when failed.
+    pub reason: Option<String>,
+}
+
+/// One stage in `state.json`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct StageRecord {
+    /// Stage name.
+    pub name: String,
+    /// Its runs.
+    pub runs: Vec<RunRecord>,
+}
+
+/// `state.json`: what the last call of [`Campaign::advance`] found (a record for people and
+/// for `status`; the driver itself re-derives everything from the run directories).
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct StateRecord {
+    /// `running`, `waiting`, `failed`, `error` or `finished`.
+    pub status: String,
+    /// The stage it stopped at (or the last one).
+    pub stage: String,
+    /// Words.
+    pub message: String,
+    /// The stages seen so far.
+    pub stages: Vec<StageRecord>,
+}
+
+/// An opened campaign directory.
+#[derive(Debug, Clone)]
+pub struct Campaign {
+    /// The campaign directory.
+    pub dir: PathBuf,
+    /// The validated campaign file.
+    pub cfg: CampaignConfig,
+    base: toml::Value,
+}
+
+type Step<T> = std::result::Result<T, Outcome>;
+
+/// What one pass over the stages carries along.
+struct Ctx<'e> {
+    exec: Option<&'e mut dyn Executor>,
+    budget: Option<usize>,
+    opts: AdvanceOptions,
+    record: StateRecord,
+    /// Every stage plan met, in order.
+    plans: Vec<StagePlan>,
+    /// Write analyses, result and report (false: only look).
+    write: bool,
+}
+
+impl<'e> Ctx<'e> {
+    fn new(exec: Option<&'e mut dyn Executor>, opts: &AdvanceOptions, write: bool) -> Self {
+        Ctx {
+            exec,
+            budget: opts.max_runs,
+            opts: opts.clone(),
+            record: StateRecord {
+                status: "running".into(),
+                ..Default::default()
+            },
+            plans: Vec::new(),
+            write,
+        }
+    }
+}
+
+impl Campaign {
+    /// Create the campaign directory `dir` from `campaign_file` (copying it and its base
+    /// scenario), or re-open it when it already holds the same campaign; a different campaign
+    /// file or base scenario there is refused.
+    pub fn create(campaign_file: &Path, dir: &Path) -> Result<Campaign> {
+        let text =
+            std::fs::read_to_string(campaign_file).map_err(CampaignError::io(campaign_file))?;
+        let cfg = CampaignConfig::from_toml_str(&text, campaign_file)?;
+        let base_path = campaign_file
+            .parent()
+            .unwrap_or(Path::new("."))
+            .join(&cfg.base_scenario);
+        let base_text = std::fs::read_to_string(&base_path).map_err(|e| {
+            CampaignError::invalid(
+                "base_scenario",
+                base_path.display(),
+                format!("cannot be read: {e}"),
+            )
+        })?;
+        Self::check_base(&cfg, &base_text, &base_path)?;
+        for (name, new) in [(CAMPAIGN_FILE, &text), (BASE_FILE, &base_text)] {
+            let p = dir.join(name);
+            if let Ok(old) = std::fs::read_to_string(&p) {
+                if &old != new {
+                    return Err(CampaignError::Conflict(format!(
+                        "{} holds a different {}; a campaign directory belongs to one campaign: \
+                         choose a new directory or restore the original file",
+                        dir.display(),
+                        if name == CAMPAIGN_FILE {
+                            "campaign file"
+                        } else {
+                            "base scenario"
+                        }
+                    )));
+                }
+            }
+        }
+        std::fs::create_dir_all(dir.join("runs")).map_err(CampaignError::io(dir))?;
+        for (name, new) in [(CAMPAIGN_FILE, &text), (BASE_FILE, &base_text)] {
+            let p = dir.join(name);
+            if !p.exists() {
+                tilth_doe::write_atomic(&p, new.as_bytes()).map_err(CampaignError::io(&p))?;
+            }
+        }
+        Self::open(dir)
+    }
+
+    /// Open an existing campaign directory.
+    pub fn open(dir: &Path) -> Result<Campaign> {
+        let cfg_path = dir.join(CAMPAIGN_FILE);
+        if !cfg_path.exists() {
+            return Err(CampaignError::invalid(
+                "campaign directory",
+                dir.display(),
+                format!("has no {CAMPAIGN_FILE}; start the campaign with `tilth calibrate run CAMPAIGN.toml --dir DIR`"),
+            ));
+        }
+        let cfg = CampaignConfig::load(&cfg_path)?;
+        let base_path = dir.join(BASE_FILE);
+        let base_text =
+            std::fs::read_to_string(&base_path).map_err(CampaignError::io(&base_path))?;
+        let base = Self::check_base(&cfg, &base_text, &base_path)?;
+        Ok(Campaign {
+            dir: dir.to_path_buf(),
+            cfg,
+            base,
+        })
+    }
+
+    /// Parse the base scenario and check that every factor path and the seed path exist there.
+    fn check_base(cfg: &CampaignConfig, text: &str, path: &Path) -> Result<toml::Value> {
+        let base: toml::Value = toml::from_str(text).map_err(|e| CampaignError::Parse {
+            path: path.to_path_buf(),
+            message: e.to_string().trim_end().to_string(),
+        })?;
+        for (i, f) in cfg.factors.iter().enumerate() {
+            patch::get_number(&base, &f.path).map_err(|e| {
+                CampaignError::invalid(
+                    format!("factors[{i}].path"),
+                    &f.path,
+                    format!("not a number of the base scenario: {e}"),
+                )
+            })?;
+        }
+        if !cfg.seeds.seed_path.is_empty() {
+            let mut copy = base.clone();
+            patch::set_integer(&mut copy, &cfg.seeds.seed_path, 0).map_err(|e| {
+                CampaignError::invalid(
+                    "seeds.seed_path",
+                    &cfg.seeds.seed_path,
+                    format!("must name an integer of the base scenario (or be \"\" to keep its seed): {e}"),
+                )
+            })?;
+        }
+        Ok(base)
+    }
+
+    /// The run directory of `name`.
+    pub fn run_dir(&self, name: &str) -> PathBuf {
+        self.dir.join("runs").join(name)
+    }
+
+    /// The scenario text of a run: the base scenario with the factor values and the seed set,
+    /// preceded by comments that say what it is.
+    pub fn scenario_text(&self, stage: &str, run: &RunSpec, n_runs: usize) -> Result<String> {
+        let mut doc = self.base.clone();
+        let mut head = format!(
+            "# tilth calibrate: campaign `{}`, run `{}` (stage {stage}, {} of {n_runs}).\n\
+             # The base scenario with these values set; written by the campaign, do not edit.\n",
+            self.cfg.name, run.name, run.index
+        );
+        for (f, &v) in self.cfg.factors.iter().zip(&run.values) {
+            patch::set_number(&mut doc, &f.path, v)?;
+            head += &format!("# {} = {v} ({})\n", f.name, f.path);
+        }
+        if let Some(s) = run.seed {
+            patch::set_integer(&mut doc, &self.cfg.seeds.seed_path, s)?;
+            head += &format!("# {} = {s}\n", self.cfg.seeds.seed_path);
+        }
+        let body = toml::to_string(&doc)
+            .map_err(|e| CampaignError::invalid("base_scenario", "(document)", e.to_string()))?;
+        Ok(format!("{head}\n{body}"))
+    }
+
+    fn seed(&self, stage_number: usize, index: usize) -> Option<i64> {
+        (!self.cfg.seeds.seed_path.is_empty())
+            .then(|| (self.cfg.seeds.runs + 1000 * stage_number as u64 + index as u64 - 1) as i64)
+    }
+
+    /// A stage plan from a design over `factors` (a subset of the campaign's, by name); the
+    /// other campaign factors are held at their middle level.
+    fn plan_from_design(&self, name: &str, number: usize, design: &Design) -> StagePlan {
+        let k = design.factors.len();
+        let runs = (0..design.n_runs())
+            .map(|i| {
+                let values = self
+                    .cfg
+                    .factors
+                    .iter()
+                    .map(
+                        |f| match design.factors.iter().position(|d| d.name == f.name) {
+                            Some(j) => design.actual(i, j),
+                            None => 0.5 * (f.low + f.high),
+                        },
+                    )
+                    .collect();
+                RunSpec {
+                    name: format!("{name}-{:03}", i + 1),
+                    index: i + 1,
+                    coded: design.row(i)[..k].to_vec(),
+                    values,
+                    seed: self.seed(number, i + 1),
+                }
+            })
+            .collect();
+        StagePlan {
+            name: name.to_string(),
+            number,
+            runs,
+        }
+    }
+
+    /// The screening design and its stage plan.
+    pub fn screening_plan(&self) -> Result<(Design, StagePlan)> {
+        let d = stats::screening_design(&self.cfg.doe_factors(), self.cfg.screening.runs)?;
+        let p = self.plan_from_design("screening", 0, &d);
+        Ok((d, p))
+    }
+
+    /// Write the scenarios of a stage's runs (those not yet written).
+    pub fn prepare(&self, plan: &StagePlan) -> Result<()> {
+        for r in &plan.runs {
+            let text = self.scenario_text(&plan.name, r, plan.runs.len())?;
+            rundir::write_scenario(&self.run_dir(&r.name), &text)?;
+        }
+        Ok(())
+    }
+
+    /// The states of a stage's runs.
+    pub fn states(&self, plan: &StagePlan) -> Vec<RunState> {
+        plan.runs
+            .iter()
+            .map(|r| rundir::run_state(&self.run_dir(&r.name), &self.cfg.response))
+            .collect()
+    }
+
+    fn record_stage(plan: &StagePlan, states: &[RunState]) -> StageRecord {
+        StageRecord {
+            name: plan.name.clone(),
+            runs: plan
+                .runs
+                .iter()
+                .zip(states)
+                .map(|(r, s)| {
+                    let (state, response, reason) = match s {
+                        RunState::Pending => ("pending", None, None),
+                        RunState::Done(y) => ("done", Some(*y), None),
+                        RunState::Failed { reason, .. } => ("failed", None, Some(reason.clone())),
+                    };
+                    RunRecord {
+                        name: r.name.clone(),
+                        state: state.into(),
+                        response,
+                        reason,
+                    }
+                })
+                .collect(),
+        }
+    }
+
+    /// Bring a stage to completion as far as the executor and the budget allow.
+    fn complete(&self, plan: &StagePlan, ctx: &mut Ctx<'_>) -> Result<Step<Vec<f64>>> {
+        ctx.plans.push(plan.clone());
+        self.prepare(plan)?;
+        let mut states = self.states(plan);
+        let todo: Vec<Job> = plan
+            .runs
+            .iter()
+            .zip(&states)
+            .filter(|(_, s)| {
+                matches!(s, RunState::Pending)
+                    || (ctx.opts.retry_failed && matches!(s, RunState::Failed { .. }))
+            })
+            .map(|(r, _)| Job {
+                name: r.name.clone(),
+                index: r.index,
+                dir: self.run_dir(&r.name),
+            })
+            .collect();
+        let mut submitted = None;
+        if !todo.is_empty() {
+            if let Some(ex) = ctx.exec.as_deref_mut() {
+                let take = ctx.budget.map_or(todo.len(), |b| b.min(todo.len()));
+                if take > 0 {
+                    if let Some(b) = ctx.budget.as_mut() {
+                        *b -= take;
+                    }
+                    if let Dispatch::Submitted(msg) = ex.execute(&plan.name, &todo[..take])? {
+                        submitted = Some(msg);
+                    }
+                    states = self.states(plan);
+                }
+            }
+        }
+        ctx.record.stages.push(Self::record_stage(plan, &states));
+        ctx.record.stage = plan.name.clone();
+        let failed: Vec<FailedRun> = plan
+            .runs
+            .iter()
+            .zip(&states)
+            .filter_map(|(r, s)| match s {
+                RunState::Failed { reason, log } => Some(FailedRun {
+                    name: r.name.clone(),
+                    reason: reason.clone(),
+                    log: log.clone(),
+                }),
+                _ => None,
+            })
+            .collect();
+        let pending: Vec<String> = plan
+            .runs
+            .iter()
+            .zip(&states)
+            .filter(|(_, s)| matches!(s, RunState::Pending))
+            .map(|(r, _)| r.name.clone())
+            .collect();
+        if let Some(message) = submitted {
+            return Ok(Err(Outcome::Waiting {
+                stage: plan.name.clone(),
+                pending,
+                message,
+            }));
+        }
+        if !failed.is_empty() {
+            return Ok(Err(Outcome::Failed {
+                stage: plan.name.clone(),
+                failed,
+            }));
+        }
+        if !pending.is_empty() {
+            let message = if ctx.exec.is_none() {
+                format!(
+                    "{} runs of stage `{}` are not done yet",
+                    pending.len(),
+                    plan.name
+                )
+            } else {
+                format!(
+                    "stopped after the run limit with {} runs of stage `{}` still to run",
+                    pending.len(),
+                    plan.name
+                )
+            };
+            return Ok(Err(Outcome::Waiting {
+                stage: plan.name.clone(),
+                pending,
+                message,
+            }));
+        }
+        Ok(Ok(states
+            .iter()
+            .map(|s| match s {
+                RunState::Done(y) => *y,
+                _ => unreachable!("all runs are done"),
+            })
+            .collect()))
+    }
+
+    fn write_json<T: Serialize>(&self, name: &str, value: &T) -> Result<()> {
+        let path = self.dir.join(name);
+        let mut text = serde_json::to_string_pretty(value)
+            .map_err(|e| CampaignError::invalid(name, "(json)", e.to_string()))?;
+        text.push('\n');
+        tilth_doe::write_atomic(&path, text.as_bytes()).map_err(CampaignError::io(&path))
+    }
+
+    fn save_state(&self, record: &mut StateRecord, outcome: &Outcome) -> Result<()> {
+        let (status, message) = match outcome {
+            Outcome::Finished(r) => ("finished", r.conclusion.clone()),
+            Outcome::Waiting { message, .. } => ("waiting", message.clone()),
+            Outcome::Failed { failed, .. } => (
+                "failed",
+                failed
+                    .iter()
+                    .map(|f| format!("{}: {} (log {})", f.name, f.reason, f.log.display()))
+                    .collect::<Vec<_>>()
+                    .join("; "),
+            ),
+        };
+        record.status = status.into();
+        record.message = message;
+        self.write_json(STATE_FILE, record)
+    }
+
+    /// Advance the campaign as far as possible: run (with `exec`) or just inspect (`None`) the
+    /// stages in order; analyse each completed stage; write the result and the report when all
+    /// are done. See the module docs.
+    pub fn advance(
+        &self,
+        exec: Option<&mut dyn Executor>,
+        opts: &AdvanceOptions,
+    ) -> Result<Outcome> {
+        let mut ctx = Ctx::new(exec, opts, true);
+        let outcome = match self.drive(&mut ctx) {
+            Ok(Ok(r)) => Outcome::Finished(Box::new(r)),
+            Ok(Err(o)) => o,
+            Err(e) => {
+                ctx.record.status = "error".into();
+                ctx.record.message = e.to_string();
+                let _ = self.write_json(STATE_FILE, &ctx.record);
+                return Err(e);
+            }
+        };
+        self.save_state(&mut ctx.record, &outcome)?;
+        Ok(outcome)
+    }
+
+    fn drive(&self, ctx: &mut Ctx<'_>) -> Result<Step<CampaignResult>> {
+        // Stage 1: screening.
+        let (design, plan) = self.screening_plan()?;
+        let y = match self.complete(&plan, ctx)? {
+            Ok(y) => y,
+            Err(o) => return Ok(Err(o)),
+        };
+        let screening = self.analyse_screening(&design, &plan, y, ctx.write)?;
+        // Stage 2…: response-surface rounds with their verifications.
+        let mut rounds: Vec<SurfaceRound> = Vec::new();
+        let mut ranges: Vec<Factor> = screening
+            .surface_factors
+            .iter()
+            .map(|n| {
+                self.cfg.doe_factors()[self.cfg.factor_index(n).expect("known factor")].clone()
+            })
+            .collect();
+        let mut unreachable: Option<String> = None;
+        for round in 0..=self.cfg.refinement_rounds {
+            match self.surface_round(round, &ranges, ctx)? {
+                Ok(r) => rounds.push(r),
+                Err(o) => return Ok(Err(o)),
+            }
+            let r = rounds.last().expect("pushed");
+            if r.candidates.is_empty() {
+                let (lo, hi) = r.reachable.unwrap_or((f64::NAN, f64::NAN));
+                unreachable = Some(format!(
+                    "The target {} {} lies outside the range [{lo:.6}, {hi:.6}] that the fitted model reaches over the \
+                     factor ranges: no candidate could be verified. Next step: widen the ranges of the factors \
+                     (or check the target and the response key) and run a new campaign.",
+                    self.cfg.target, self.cfg.response_unit
+                ));
+                break;
+            }
+            let best = best_candidate(&rounds).expect("candidates exist");
+            if best.1.relative_error <= self.cfg.tolerance || round == self.cfg.refinement_rounds {
+                break;
+            }
+            ranges = refine_ranges(&ranges, &best.1.actual, &self.cfg.doe_factors());
+        }
+        let result = self.conclude(screening, rounds, unreachable);
+        if ctx.write {
+            self.write_json(RESULT_FILE, &result)?;
+            crate::report::write_report(self, &result)?;
+        }
+        Ok(Ok(result))
+    }
+
+    fn analyse_screening(
+        &self,
+        design: &Design,
+        plan: &StagePlan,
+        y: Vec<f64>,
+        write: bool,
+    ) -> Result<ScreeningResult> {
+        let s = &self.cfg.screening;
+        let factors = self.cfg.doe_factors();
+        let (m, a) = stats::fit(
+            &factors,
+            stats::real_columns(design),
+            y.clone(),
+            ModelKind::Linear,
+            &self.cfg.response,
+            s.alpha,
+            "screening analysis",
+        )?;
+        if write {
+            self.write_json(SCREENING_FILE, &a)?;
+        }
+        let significant: Vec<String> = a.significant.iter().map(|t| t.name.clone()).collect();
+        let (kmin, kmax) = stats::surface_factor_limits(&self.cfg.response_surface);
+        // Rank every factor by p (most significant first) to fill or trim the design's needs.
+        let mut by_p: Vec<(String, f64)> = a
+            .terms
+            .iter()
+            .map(|t| (t.name.clone(), t.p_value.unwrap_or(1.0)))
+            .collect();
+        by_p.sort_by(|x, y| x.1.total_cmp(&y.1));
+        let mut chosen: Vec<String> = significant.clone();
+        let mut note = None;
+        if chosen.len() < kmin {
+            let k = kmin.min(factors.len());
+            for (n, _) in &by_p {
+                if chosen.len() >= k {
+                    break;
+                }
+                if !chosen.contains(n) {
+                    chosen.push(n.clone());
+                }
+            }
+            note = Some(format!(
+                "{} factor(s) significant at α = {}; the {} design needs at least {kmin}, so the next most \
+                 significant by p were added: {}",
+                significant.len(),
+                s.alpha,
+                self.cfg.response_surface.design,
+                chosen[significant.len()..].join(", ")
+            ));
+        } else if chosen.len() > kmax {
+            chosen.truncate(kmax);
+            note = Some(format!(
+                "{} factors significant; the {} design takes at most {kmax}: the {kmax} most significant were kept",
+                significant.len(),
+                self.cfg.response_surface.design
+            ));
+        }
+        // File order, as the paper's X1, X2, X3.
+        let surface_factors: Vec<String> = self
+            .cfg
+            .factors
+            .iter()
+            .map(|f| f.name.clone())
+            .filter(|n| chosen.contains(n))
+            .collect();
+        Ok(ScreeningResult {
+            design: design.kind.clone(),
+            alpha: s.alpha,
+            runs: run_results(plan, &y),
+            terms: term_results(&a),
+            intercept: a.intercept,
+            stats: fit_stats(&m, &a),
+            anova: anova_lines(&a),
+            t_limit: stats::t_critical(s.alpha, m.df_residual),
+            significant,
+            surface_factors,
+            note,
+        })
+    }
+
+    /// One response-surface round: design runs, quadratic fit, solutions, verification runs.
+    fn surface_round(
+        &self,
+        round: usize,
+        ranges: &[Factor],
+        ctx: &mut Ctx<'_>,
+    ) -> Result<Step<SurfaceRound>> {
+        let prefix = if round == 0 {
+            String::new()
+        } else {
+            format!("refine{round}-")
+        };
+        let spec = &self.cfg.response_surface;
+        let design = stats::surface_design(ranges, spec)?;
+        let plan = self.plan_from_design(&format!("{prefix}rsm"), 1 + 2 * round, &design);
+        let y = match self.complete(&plan, ctx)? {
+            Ok(y) => y,
+            Err(o) => return Ok(Err(o)),
+        };
+        let (m, a) = stats::fit(
+            ranges,
+            stats::real_columns(&design),
+            y.clone(),
+            ModelKind::Quadratic,
+            &self.cfg.response,
+            spec.alpha,
+            &format!("response-surface analysis ({})", plan.name),
+        )?;
+        let file = if round == 0 {
+            RSM_FILE.to_string()
+        } else {
+            format!("rsm-refine{round}.json")
+        };
+        if ctx.write {
+            self.write_json(&file, &a)?;
+        }
+        let held: Vec<HeldFactor> = self
+            .cfg
+            .factors
+            .iter()
+            .filter(|f| !ranges.iter().any(|r| r.name == f.name))
+            .map(|f| HeldFactor {
+                name: f.name.clone(),
+                value: 0.5 * (f.low + f.high),
+            })
+            .collect();
+        let mut out = SurfaceRound {
+            round,
+            stage: plan.name.clone(),
+            design: design.kind.clone(),
+            ranges: ranges
+                .iter()
+                .map(|f| RangeResult {
+                    name: f.name.clone(),
+                    low: f.low,
+                    high: f.high,
+                })
+                .collect(),
+            held,
+            runs: run_results(&plan, &y),
+            intercept: a.intercept,
+            terms: term_results(&a),
+            stats: fit_stats(&m, &a),
+            anova: anova_lines(&a),
+            equation_coded: equation(
+                &self.response_symbol(),
+                a.intercept,
+                a.terms.iter().map(|t| (t.name.as_str(), t.coefficient)),
+            ),
+            equation_actual: String::new(),
+            actual_coefficients: Vec::new(),
+            reachable: None,
+            candidates: Vec::new(),
+        };
+        if let Some(ac) = &a.actual_coefficients {
+            out.actual_coefficients = ac
+                .iter()
+                .map(|c| Coefficient {
+                    name: c.name.clone(),
+                    value: c.coefficient,
+                })
+                .collect();
+            out.equation_actual = equation(
+                &self.response_symbol(),
+                ac[0].coefficient,
+                ac[1..].iter().map(|c| (c.name.as_str(), c.coefficient)),
+            );
+        }
+        let solved = match stats::solve_target(
+            &m,
+            self.cfg.target,
+            self.cfg.candidates,
+            self.cfg.seeds.optimize,
+        ) {
+            Ok(o) => o,
+            Err(e) => match stats::unreachable_range(&e) {
+                Some(r) => {
+                    out.reachable = Some(r);
+                    return Ok(Ok(out));
+                }
+                None => return Err(e),
+            },
+        };
+        out.reachable = Some((solved.reachable_min, solved.reachable_max));
+        // Verification runs: the solutions, the held factors at their middle level.
+        let vplan = StagePlan {
+            name: format!("{prefix}verify"),
+            number: 2 + 2 * round,
+            runs: solved
+                .solutions
+                .iter()
+                .enumerate()
+                .map(|(i, s)| {
+                    let actual = s.actual.clone().unwrap_or_default();
+                    let values = self
+                        .cfg
+                        .factors
+                        .iter()
+                        .map(|f| match ranges.iter().position(|r| r.name == f.name) {
+                            Some(j) => actual[j],
+                            None => 0.5 * (f.low + f.high),
+                        })
+                        .collect();
+                    RunSpec {
+                        name: format!("{prefix}verify-{:03}", i + 1),
+                        index: i + 1,
+                        coded: s.coded.clone(),
+                        values,
+                        seed: self.seed(2 + 2 * round, i + 1),
+                    }
+                })
+                .collect(),
+        };
+        let yv = match self.complete(&vplan, ctx)? {
+            Ok(y) => y,
+            Err(o) => return Ok(Err(o)),
+        };
+        out.candidates = vplan
+            .runs
+            .iter()
+            .zip(&solved.solutions)
+            .zip(&yv)
+            .map(|((r, s), &v)| Candidate {
+                run: r.name.clone(),
+                coded: s.coded.clone(),
+                actual: s.actual.clone().unwrap_or_default(),
+                predicted: s.predicted,
+                verified: v,
+                relative_error: (v - self.cfg.target).abs() / self.cfg.target.abs(),
+            })
+            .collect();
+        Ok(Ok(out))
+    }
+
+    fn response_symbol(&self) -> String {
+        self.cfg.response.clone()
+    }
+
+    fn conclude(
+        &self,
+        screening: ScreeningResult,
+        rounds: Vec<SurfaceRound>,
+        unreachable: Option<String>,
+    ) -> CampaignResult {
+        let best = best_candidate(&rounds).map(|(round, c)| (round, c.clone()));
+        let chosen = best.map(|(round, c)| {
+            let r = &rounds[round];
+            let parameters = self
+                .cfg
+                .factors
+                .iter()
+                .map(|f| {
+                    let value = match r.ranges.iter().position(|x| x.name == f.name) {
+                        Some(j) => c.actual[j],
+                        None => 0.5 * (f.low + f.high),
+                    };
+                    Parameter {
+                        name: f.name.clone(),
+                        path: f.path.clone(),
+                        value,
+                        unit: f.unit.clone(),
+                    }
+                })
+                .collect();
+            Chosen {
+                round,
+                run: c.run.clone(),
+                parameters,
+                predicted: c.predicted,
+                verified: c.verified,
+                relative_error: c.relative_error,
+            }
+        });
+        let within = chosen
+            .as_ref()
+            .is_some_and(|c| c.relative_error <= self.cfg.tolerance);
+        let unit = &self.cfg.response_unit;
+        let conclusion = match (&chosen, unreachable) {
+            (_, Some(msg)) => msg,
+            (Some(c), None) if within => format!(
+                "Chosen set: run {} with {}; verified {} = {:.6} {unit} against the target {} {unit}: relative error \
+                 {:.2} %, within the tolerance of {:.2} %.",
+                c.run,
+                params_text(&c.parameters),
+                self.cfg.response,
+                c.verified,
+                self.cfg.target,
+                100.0 * c.relative_error,
+                100.0 * self.cfg.tolerance
+            ),
+            (Some(c), None) => format!(
+                "NOT within the tolerance: the best verified set (run {} with {}) gives {} = {:.6} {unit} against the target \
+                 {} {unit}, a relative error of {:.2} % > {:.2} %. Next step: set `refinement_rounds` (now {}) to fit a new \
+                 response surface on a box around this set, add centre points, or revisit the factor ranges.",
+                c.run,
+                params_text(&c.parameters),
+                self.cfg.response,
+                c.verified,
+                self.cfg.target,
+                100.0 * c.relative_error,
+                100.0 * self.cfg.tolerance,
+                self.cfg.refinement_rounds
+            ),
+            (None, None) => "No candidate was verified.".into(),
+        };
+        CampaignResult {
+            campaign: self.cfg.name.clone(),
+            response: self.cfg.response.clone(),
+            unit: unit.clone(),
+            target: self.cfg.target,
+            tolerance: self.cfg.tolerance,
+            factors: self.cfg.factors.clone(),
+            screening,
+            rounds,
+            chosen,
+            within_tolerance: within,
+            conclusion,
+        }
+    }
+
+    /// The run `index` (1-based) of stage `stage`, when that stage is known now (its earlier
+    /// stages are complete). Used by `run-one`.
+    pub fn find_run(&self, stage: &str, index: usize) -> Result<(StagePlan, RunSpec)> {
+        let plans = self.known_plans()?;
+        let names: Vec<String> = plans.iter().map(|p| p.name.clone()).collect();
+        let plan = plans.into_iter().find(|p| p.name == stage).ok_or_else(|| {
+            CampaignError::invalid(
+                "stage",
+                stage,
+                format!("a stage known now: {}", names.join(", ")),
+            )
+        })?;
+        let run = plan
+            .runs
+            .get(index.wrapping_sub(1))
+            .cloned()
+            .ok_or_else(|| {
+                CampaignError::invalid(
+                    "index",
+                    index,
+                    format!("1 to {} (runs of stage `{stage}`)", plan.runs.len()),
+                )
+            })?;
+        Ok((plan, run))
+    }
+
+    /// The plans of every stage that can be derived now (screening always; later stages once
+    /// the stages before them are complete). Executes nothing and writes only run scenarios.
+    pub fn known_plans(&self) -> Result<Vec<StagePlan>> {
+        let mut ctx = Ctx::new(
+            None,
+            &AdvanceOptions {
+                max_runs: Some(0),
+                retry_failed: false,
+            },
+            false,
+        );
+        // An error in a later stage (say, a constant response) leaves the plans met before it.
+        if let Err(e) = self.drive(&mut ctx) {
+            if ctx.plans.is_empty() {
+                return Err(e);
+            }
+        }
+        Ok(ctx.plans)
+    }
+
+    /// Execute one run now with `exec` (a retry of a failed run, or a Slurm array task). A run
+    /// that is already done is left alone unless `force`.
+    pub fn run_one(
+        &self,
+        stage: &str,
+        index: usize,
+        exec: &mut dyn Executor,
+        force: bool,
+    ) -> Result<RunState> {
+        let (plan, run) = self.find_run(stage, index)?;
+        let dir = self.run_dir(&run.name);
+        let text = self.scenario_text(&plan.name, &run, plan.runs.len())?;
+        rundir::write_scenario(&dir, &text)?;
+        let state = rundir::run_state(&dir, &self.cfg.response);
+        if matches!(state, RunState::Done(_)) && !force {
+            return Ok(state);
+        }
+        exec.execute(
+            stage,
+            &[Job {
+                name: run.name.clone(),
+                index,
+                dir: dir.clone(),
+            }],
+        )?;
+        Ok(rundir::run_state(&dir, &self.cfg.response))
+    }
+
+    /// Every stage known now with the state of each run (for `status`; executes nothing).
+    pub fn status(&self) -> Result<Vec<(StagePlan, Vec<RunState>)>> {
+        Ok(self
+            .known_plans()?
+            .into_iter()
+            .map(|p| {
+                let s = self.states(&p);
+                (p, s)
+            })
+            .collect())
+    }
+
+    /// The result of a finished campaign (`result.json`), if there is one.
+    pub fn result(&self) -> Result<Option<CampaignResult>> {
+        let p = self.dir.join(RESULT_FILE);
+        let Ok(text) = std::fs::read_to_string(&p) else {
+            return Ok(None);
+        };
+        serde_json::from_str(&text)
+            .map(Some)
+            .map_err(|e| CampaignError::Parse {
+                path: p,
+                message: e.to_string(),
+            })
+    }
+
+    /// The state record of the last `advance` (None before the first).
+    pub fn state(&self) -> Option<StateRecord> {
+        let t = std::fs::read_to_string(self.dir.join(STATE_FILE)).ok()?;
+        serde_json::from_str(&t).ok()
+    }
+}
+
+/// The verified candidate with the smallest relative error over all rounds: (round, candidate).
+pub fn best_candidate(rounds: &[SurfaceRound]) -> Option<(usize, &Candidate)> {
+    rounds
+        .iter()
+        .enumerate()
+        .flat_map(|(i, r)| r.candidates.iter().map(move |c| (i, c)))
+        .min_by(|a, b| a.1.relative_error.total_cmp(&b.1.relative_error))
+}
+
+/// The box of the next refinement round: each range half as wide, centred on the best set,
+/// shifted to stay inside the campaign's original range.
+pub fn refine_ranges(ranges: &[Factor], best: &[f64], original: &[Factor]) -> Vec<Factor> {
+    ranges
+        .iter()
+        .zip(best)
+        .map(|(r, &c)| {
+            let o = original.iter().find(|o| o.name == r.name).unwrap_or(r);
+            let half = 0.25 * (r.high - r.low);
+            let mut low = (c - half).max(o.low);
+            let mut high = low + 2.0 * half;
+            if high > o.high {
+                high = o.high;
+                low = high - 2.0 * half;
+            }
+            Factor {
+                name: r.name.clone(),
+                low,
+                high,
+            }
+        })
+        .collect()
+}
+
+fn params_text(p: &[Parameter]) -> String {
+    p.iter()
+        .map(|p| format!("{} = {}", p.name, crate::report::num(p.value)))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+fn run_results(plan: &StagePlan, y: &[f64]) -> Vec<RunResult> {
+    plan.runs
+        .iter()
+        .zip(y)
+        .map(|(r, &v)| RunResult {
+            name: r.name.clone(),
+            coded: r.coded.clone(),
+            values: r.values.clone(),
+            response: v,
+        })
+        .collect()
+}
+
+fn term_results(a: &Analysis) -> Vec<TermResult> {
+    a.terms
+        .iter()
+        .map(|t| TermResult {
+            name: t.name.clone(),
+            effect: t.effect,
+            coefficient: t.coefficient,
+            sum_of_squares: t.sum_of_squares,
+            contribution_percent: t.contribution_percent,
+            t_value: t.t_value,
+            p_value: t.p_value,
+            significant: t.p_value.is_some_and(|p| p < a.alpha),
+        })
+        .collect()
+}
+
+fn anova_lines(a: &Analysis) -> Vec<AnovaLine> {
+    let line = |source: &str, r: &tilth_doe::AnovaRow| AnovaLine {
+        source: source.into(),
+        sum_of_squares: r.sum_of_squares,
+        df: r.df,
+        mean_square: r.mean_square,
+        f_value: r.f_value,
+        p_value: r.p_value,
+    };
+    let mut v = vec![line("Model", &a.model)];
+    v.extend(a.terms.iter().map(|t| AnovaLine {
+        source: t.name.clone(),
+        sum_of_squares: t.sum_of_squares,
+        df: t.df,
+        mean_square: Some(t.mean_square),
+        f_value: t.f_value,
+        p_value: t.p_value,
+    }));
+    v.push(line("Residual", &a.residual));
+    if let Some(r) = &a.lack_of_fit {
+        v.push(line("Lack of fit", r));
+    }
+    if let Some(r) = &a.pure_error {
+        v.push(line("Pure error", r));
+    }
+    v.push(line("Total", &a.total));
+    v
+}
+
+fn fit_stats(m: &FittedModel, a: &Analysis) -> FitStats {
+    FitStats {
+        r_squared: a.r_squared,
+        adj_r_squared: a.adj_r_squared,
+        pred_r_squared: a.pred_r_squared,
+        cv_percent: a.cv_percent,
+        adequate_precision: a.adequate_precision,
+        std_dev: a.std_dev,
+        mean: a.mean,
+        df_residual: m.df_residual,
+        model_p_value: a.model.p_value,
+        lack_of_fit_p_value: a.lack_of_fit.as_ref().and_then(|r| r.p_value),
+    }
+}
+
+/// `y = b0 + b1*A - b2*B + …` with 4 significant digits (term names `A:B` shown as `A*B`).
+pub fn equation<'a>(
+    lhs: &str,
+    intercept: f64,
+    terms: impl Iterator<Item = (&'a str, f64)>,
+) -> String {
+    let mut s = format!("{lhs} = {}", crate::report::num(intercept));
+    for (name, c) in terms {
+        let sign = if c < 0.0 { '-' } else { '+' };
+        s += &format!(
+            " {sign} {}*{}",
+            crate::report::num(c.abs()),
+            name.replace(':', "*")
+        );
+    }
+    s
+}

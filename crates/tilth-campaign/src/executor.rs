@@ -1,0 +1,384 @@
+//! Executors of runs. The campaign prepares run directories (each with `scenario.toml`); an
+//! executor makes the simulator produce `summary.json` and `log.txt` in them:
+//! - [`LocalExecutor`]: child processes on this machine, `parallel` at a time;
+//! - [`SlurmExecutor`]: a job-array script whose task *i* runs
+//!   `tilth calibrate run-one DIR --stage STAGE --index i`, submitted with `sbatch`
+//!   (or only written, for `--print`); results are gathered afterwards. The job id is kept in
+//!   `runs/STAGE.jobid`; while `squeue` still lists it, the stage is not submitted again;
+//! - [`InProcessExecutor`]: a closure per run, for tests and embedding.
+
+use crate::config::ExecutorSpec;
+use crate::error::{CampaignError, Result};
+use crate::rundir::{self, ExitStatus};
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+/// One run to execute.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Job {
+    /// Run name, e.g. `screening-003`.
+    pub name: String,
+    /// 1-based index within its stage.
+    pub index: usize,
+    /// The run directory (holds `scenario.toml`).
+    pub dir: PathBuf,
+}
+
+/// What an executor did.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Dispatch {
+    /// The runs were executed here and have exited (successfully or not).
+    Ran(usize),
+    /// The runs were handed to a scheduler; gather the results later. The words say how.
+    Submitted(String),
+}
+
+/// Something that executes runs.
+pub trait Executor {
+    /// Execute `jobs` of stage `stage`.
+    fn execute(&mut self, stage: &str, jobs: &[Job]) -> Result<Dispatch>;
+}
+
+/// Substitute `{exe}`, `{dir}` and `{threads}` in a command template.
+pub fn expand_command(template: &[String], exe: &Path, dir: &Path, threads: usize) -> Vec<String> {
+    template
+        .iter()
+        .map(|a| {
+            a.replace("{exe}", &exe.to_string_lossy())
+                .replace("{dir}", &dir.to_string_lossy())
+                .replace("{threads}", &threads.to_string())
+        })
+        .collect()
+}
+
+/// Runs the simulator as child processes, `parallel` at a time, each with `threads` threads
+/// (`{threads}` in the command, and the environment variables `TILTH_THREADS`,
+/// `RAYON_NUM_THREADS`). Output goes to the run's `log.txt`, the exit status to `status.json`.
+#[derive(Debug, Clone)]
+pub struct LocalExecutor {
+    /// Command template (see [`ExecutorSpec::command`]).
+    pub command: Vec<String>,
+    /// The tilth executable substituted for `{exe}`.
+    pub exe: PathBuf,
+    /// Runs at a time (≥ 1).
+    pub parallel: usize,
+    /// Threads per run (≥ 1).
+    pub threads: usize,
+}
+
+impl LocalExecutor {
+    /// From the campaign's executor section; `exe` is the running tilth.
+    pub fn from_spec(spec: &ExecutorSpec, exe: PathBuf) -> Self {
+        LocalExecutor {
+            command: spec.command.clone(),
+            exe,
+            parallel: spec.parallel(),
+            threads: spec.threads(),
+        }
+    }
+
+    /// Run one job to its end; never fails (a failure is recorded in the run directory).
+    pub fn run_job(&self, job: &Job) -> Result<()> {
+        rundir::clear_attempt(&job.dir)?;
+        // Absolute, because the simulator runs inside the run directory.
+        let dir = std::fs::canonicalize(&job.dir).map_err(CampaignError::io(&job.dir))?;
+        let log_path = dir.join(rundir::LOG);
+        let log = std::fs::File::create(&log_path).map_err(CampaignError::io(&log_path))?;
+        let err = log.try_clone().map_err(CampaignError::io(&log_path))?;
+        let argv = expand_command(&self.command, &self.exe, &dir, self.threads);
+        let status = Command::new(&argv[0])
+            .args(&argv[1..])
+            .current_dir(&dir)
+            .env("TILTH_THREADS", self.threads.to_string())
+            .env("RAYON_NUM_THREADS", self.threads.to_string())
+            .stdin(Stdio::null())
+            .stdout(log)
+            .stderr(err)
+            .status();
+        let st = match status {
+            Ok(s) => ExitStatus {
+                exit_code: s.code(),
+                message: match s.code() {
+                    Some(0) => "the simulator exited with status 0".into(),
+                    Some(c) => format!("the simulator exited with status {c}"),
+                    None => "the simulator was killed by a signal".into(),
+                },
+            },
+            Err(e) => {
+                let msg = format!("cannot start `{}`: {e}", argv[0]);
+                let _ = std::fs::write(&log_path, format!("{msg}\n"));
+                ExitStatus {
+                    exit_code: None,
+                    message: msg,
+                }
+            }
+        };
+        rundir::write_status(&dir, &st)
+    }
+}
+
+impl Executor for LocalExecutor {
+    fn execute(&mut self, _stage: &str, jobs: &[Job]) -> Result<Dispatch> {
+        let next = AtomicUsize::new(0);
+        let workers = self.parallel.clamp(1, jobs.len().max(1));
+        let this = &*self;
+        let results: Vec<Result<()>> = std::thread::scope(|s| {
+            let handles: Vec<_> = (0..workers)
+                .map(|_| {
+                    s.spawn(|| -> Result<()> {
+                        loop {
+                            let i = next.fetch_add(1, Ordering::SeqCst);
+                            let Some(job) = jobs.get(i) else {
+                                return Ok(());
+                            };
+                            this.run_job(job)?;
+                        }
+                    })
+                })
+                .collect();
+            handles
+                .into_iter()
+                .map(|h| h.join().expect("executor worker panicked"))
+                .collect()
+        });
+        results.into_iter().collect::<Result<Vec<()>>>()?;
+        Ok(Dispatch::Ran(jobs.len()))
+    }
+}
+
+/// Runs each job by calling a function with its directory (in this process, one after the
+/// other). An `Err(message)` is recorded as a failed run with the message in its log.
+pub struct InProcessExecutor<F: FnMut(&Path) -> std::result::Result<(), String>> {
+    /// The simulator stand-in.
+    pub run: F,
+}
+
+impl<F: FnMut(&Path) -> std::result::Result<(), String>> Executor for InProcessExecutor<F> {
+    fn execute(&mut self, _stage: &str, jobs: &[Job]) -> Result<Dispatch> {
+        for job in jobs {
+            rundir::clear_attempt(&job.dir)?;
+            let st = match (self.run)(&job.dir) {
+                Ok(()) => ExitStatus {
+                    exit_code: Some(0),
+                    message: "the simulator exited with status 0".into(),
+                },
+                Err(m) => {
+                    let log = job.dir.join(rundir::LOG);
+                    std::fs::write(&log, format!("{m}\n")).map_err(CampaignError::io(&log))?;
+                    ExitStatus {
+                        exit_code: Some(1),
+                        message: format!("the simulator failed: {m}"),
+                    }
+                }
+            };
+            rundir::write_status(&job.dir, &st)?;
+        }
+        Ok(Dispatch::Ran(jobs.len()))
+    }
+}
+
+/// Writes (and optionally submits) a Slurm job-array script per stage.
+#[derive(Debug, Clone)]
+pub struct SlurmExecutor {
+    /// The campaign's executor section.
+    pub spec: ExecutorSpec,
+    /// Campaign name (job name `tilth-NAME-STAGE`).
+    pub name: String,
+    /// The campaign directory (absolute, as the cluster nodes see it).
+    pub campaign_dir: PathBuf,
+    /// The tilth executable the tasks call.
+    pub exe: PathBuf,
+    /// Submit with `sbatch` (false: only write the script and say how to submit it).
+    pub submit: bool,
+}
+
+/// Compress sorted 1-based indices into Slurm's array syntax: `1-4,7,9-12`.
+pub fn array_ranges(indices: &[usize]) -> String {
+    let mut out: Vec<String> = Vec::new();
+    let mut i = 0;
+    while i < indices.len() {
+        let start = indices[i];
+        let mut end = start;
+        while i + 1 < indices.len() && indices[i + 1] == end + 1 {
+            i += 1;
+            end = indices[i];
+        }
+        out.push(if start == end {
+            start.to_string()
+        } else {
+            format!("{start}-{end}")
+        });
+        i += 1;
+    }
+    out.join(",")
+}
+
+/// Quote a word for a POSIX shell.
+pub fn shell_quote(s: &str) -> String {
+    if !s.is_empty()
+        && s.chars()
+            .all(|c| c.is_ascii_alphanumeric() || "/._-=:+,@".contains(c))
+    {
+        s.to_string()
+    } else {
+        format!("'{}'", s.replace('\'', "'\\''"))
+    }
+}
+
+impl SlurmExecutor {
+    /// The job-array script for the runs `jobs` of `stage`.
+    pub fn script(&self, stage: &str, jobs: &[Job]) -> String {
+        let mut idx: Vec<usize> = jobs.iter().map(|j| j.index).collect();
+        idx.sort_unstable();
+        let mut array = array_ranges(&idx);
+        if let Some(m) = self.spec.max_concurrent {
+            array += &format!("%{m}");
+        }
+        let dir = self.campaign_dir.to_string_lossy();
+        let mut s = String::new();
+        s += "#!/bin/bash\n";
+        s += &format!(
+            "# tilth calibrate: stage `{stage}` of campaign `{}` ({} runs).\n",
+            self.name,
+            jobs.len()
+        );
+        s += "# Each array task runs one simulation; a finished run (valid summary.json) is skipped.\n";
+        s += &format!("#SBATCH --job-name=tilth-{}-{stage}\n", self.name);
+        s += &format!("#SBATCH --array={array}\n");
+        s += "#SBATCH --ntasks=1\n";
+        s += &format!("#SBATCH --cpus-per-task={}\n", self.spec.threads());
+        if let Some(p) = &self.spec.partition {
+            s += &format!("#SBATCH --partition={p}\n");
+        }
+        if let Some(t) = &self.spec.time_limit {
+            s += &format!("#SBATCH --time={t}\n");
+        }
+        s += &format!("#SBATCH --output={dir}/runs/slurm-{stage}-%A_%a.out\n");
+        for l in &self.spec.extra_lines {
+            s += l;
+            s += "\n";
+        }
+        s += "set -euo pipefail\n";
+        s += &format!(
+            "exec {} calibrate run-one {} --stage {stage} --index \"$SLURM_ARRAY_TASK_ID\"\n",
+            shell_quote(&self.exe.to_string_lossy()),
+            shell_quote(&dir)
+        );
+        s
+    }
+
+    /// Where the script of `stage` is written.
+    pub fn script_path(&self, stage: &str) -> PathBuf {
+        self.campaign_dir
+            .join("runs")
+            .join(format!("{stage}.sbatch"))
+    }
+}
+
+impl Executor for SlurmExecutor {
+    fn execute(&mut self, stage: &str, jobs: &[Job]) -> Result<Dispatch> {
+        let path = self.script_path(stage);
+        let text = self.script(stage, jobs);
+        tilth_doe::write_atomic(&path, text.as_bytes()).map_err(CampaignError::io(&path))?;
+        let gather = format!(
+            "when the array has finished: {} calibrate gather {}",
+            shell_quote(&self.exe.to_string_lossy()),
+            shell_quote(&self.campaign_dir.to_string_lossy())
+        );
+        if !self.submit {
+            return Ok(Dispatch::Submitted(format!(
+                "wrote {} ({} runs); submit it with `sbatch {}`; {gather}",
+                path.display(),
+                jobs.len(),
+                shell_quote(&path.to_string_lossy())
+            )));
+        }
+        // A job array of this stage still queued or running: do not submit its runs twice.
+        let id_path = self
+            .campaign_dir
+            .join("runs")
+            .join(format!("{stage}.jobid"));
+        if let Ok(id) = std::fs::read_to_string(&id_path) {
+            let id = id.trim();
+            let active = Command::new("squeue")
+                .args(["-h", "-o", "%i", "-j", id])
+                .output()
+                .map(|o| o.status.success() && !o.stdout.iter().all(u8::is_ascii_whitespace))
+                .unwrap_or(false);
+            if active {
+                return Ok(Dispatch::Submitted(format!(
+                    "job array {id} of stage `{stage}` is still queued or running; {gather}"
+                )));
+            }
+        }
+        let out = Command::new("sbatch")
+            .arg("--parsable")
+            .arg(&path)
+            .output()
+            .map_err(|source| CampaignError::Spawn {
+                command: "sbatch".into(),
+                source,
+            })?;
+        if !out.status.success() {
+            return Err(CampaignError::invalid(
+                "sbatch",
+                path.display(),
+                format!(
+                    "sbatch refused the script: {}",
+                    String::from_utf8_lossy(&out.stderr).trim()
+                ),
+            ));
+        }
+        // `--parsable` prints `jobid` or `jobid;cluster`.
+        let id = String::from_utf8_lossy(&out.stdout)
+            .trim()
+            .split(';')
+            .next()
+            .unwrap_or("")
+            .to_string();
+        tilth_doe::write_atomic(&id_path, format!("{id}\n").as_bytes())
+            .map_err(CampaignError::io(&id_path))?;
+        Ok(Dispatch::Submitted(format!(
+            "submitted job array {id} ({} runs, script {}); {gather}",
+            jobs.len(),
+            path.display()
+        )))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn array_ranges_compress_runs_of_indices() {
+        assert_eq!(array_ranges(&[1, 2, 3, 4, 7, 9, 10, 11, 12]), "1-4,7,9-12");
+        assert_eq!(array_ranges(&[5]), "5");
+        assert_eq!(array_ranges(&[]), "");
+    }
+
+    #[test]
+    fn commands_are_expanded_and_quoted() {
+        let argv = expand_command(
+            &crate::config::default_command(),
+            Path::new("/opt/tilth"),
+            Path::new("/c/runs/rsm-001"),
+            4,
+        );
+        assert_eq!(
+            argv,
+            [
+                "/opt/tilth",
+                "run",
+                "/c/runs/rsm-001/scenario.toml",
+                "--out",
+                "/c/runs/rsm-001",
+                "--threads",
+                "4"
+            ]
+        );
+        assert_eq!(shell_quote("/a b/it's"), "'/a b/it'\\''s'");
+        assert_eq!(shell_quote("/plain/path-1"), "/plain/path-1");
+    }
+}

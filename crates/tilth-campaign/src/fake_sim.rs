@@ -1,0 +1,154 @@
+//! **Test double** of the simulator (`tilth run`), for the campaign's tests and for trying a
+//! campaign without the DEM: it reads a run's `scenario.toml`, evaluates the paper's fitted
+//! model Eq. (6) (Processes 2021, 9, 845, §3.1.2) in coded units of three of the scenario's
+//! numbers, adds seeded Gaussian noise, and writes `summary.json` (the layout of `tilth run`'s
+//! summary, response `responses.adhered_mass_kg`) and `timeseries.csv`, and rewrites
+//! `scenario.toml` in canonical form as `tilth run --out DIR` does. It is NOT a
+//! simulation. The binary `tilth-fake-sim` calls [`simulate`].
+//!
+//! Truth (kg):
+//!
+//! ```text
+//! Q = 3.26 − 0.3X₁ − 0.18X₂ + 0.53X₃ − 0.078X₁X₂ − 0.065X₁X₃ + 0.015X₂X₃
+//!     + 0.22X₁² + 0.48X₂² − 0.072X₃²
+//! ```
+//!
+//! with X₁ the coded `interactions.soil-soil.rolling_friction` (0.01…0.41), X₂ the coded
+//! `interactions.soil-steel.static_friction` (0.1…1.1) and X₃ the coded
+//! `interactions.soil-soil.surface_energy` (50…100 J/m², paper Table 2). Every other number of
+//! the scenario has no effect.
+//!
+//! Controls: `[fake] noise_sd` in the scenario (kg, default 0); the noise stream is seeded by
+//! the scenario's `seed`. For tests of failures and resumption, the campaign directory (two
+//! levels above the run directory) may hold `fake-fail.txt` (run names, one a line: those runs
+//! exit with status 1 and no summary), and every call appends the run name to
+//! `invocations.log` there.
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use std::io::Write;
+use std::path::Path;
+
+/// The scenario paths and ranges (low, high) of X₁, X₂, X₃.
+pub const FACTORS: [(&str, f64, f64); 3] = [
+    ("interactions.soil-soil.rolling_friction", 0.01, 0.41),
+    ("interactions.soil-steel.static_friction", 0.1, 1.1),
+    ("interactions.soil-soil.surface_energy", 50.0, 100.0),
+];
+
+/// Paper Eq. (6): intercept, X₁, X₂, X₃, X₁X₂, X₁X₃, X₂X₃, X₁², X₂², X₃² (kg, coded units).
+pub const EQ6: [f64; 10] = [
+    3.26, -0.3, -0.18, 0.53, -0.078, -0.065, 0.015, 0.22, 0.48, -0.072,
+];
+
+/// The noise-free response at coded (X₁, X₂, X₃), kg.
+pub fn truth(x: [f64; 3]) -> f64 {
+    let b = EQ6;
+    b[0] + b[1] * x[0]
+        + b[2] * x[1]
+        + b[3] * x[2]
+        + b[4] * x[0] * x[1]
+        + b[5] * x[0] * x[2]
+        + b[6] * x[1] * x[2]
+        + b[7] * x[0] * x[0]
+        + b[8] * x[1] * x[1]
+        + b[9] * x[2] * x[2]
+}
+
+/// Coded X of an actual value of factor `j`.
+pub fn coded(j: usize, actual: f64) -> f64 {
+    let (_, lo, hi) = FACTORS[j];
+    (actual - 0.5 * (lo + hi)) / (0.5 * (hi - lo))
+}
+
+/// A standard normal deviate (Box-Muller) from `rng`.
+fn normal(rng: &mut ChaCha8Rng) -> f64 {
+    let u1: f64 = 1.0 - rng.gen::<f64>(); // (0, 1]
+    let u2: f64 = rng.gen();
+    (-2.0 * u1.ln()).sqrt() * (2.0 * std::f64::consts::PI * u2).cos()
+}
+
+fn number(doc: &toml::Value, path: &str) -> Result<f64, String> {
+    crate::patch::get_number(doc, path).map_err(|e| e.to_string())
+}
+
+/// Play one run in `dir`: see the module docs.
+pub fn simulate(dir: &Path) -> Result<(), String> {
+    let name = dir
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let campaign = dir.parent().and_then(Path::parent);
+    if let Some(c) = campaign {
+        if let Ok(mut f) = std::fs::OpenOptions::new()
+            .create(true)
+            .append(true)
+            .open(c.join("invocations.log"))
+        {
+            let _ = writeln!(f, "{name}");
+        }
+        if let Ok(list) = std::fs::read_to_string(c.join("fake-fail.txt")) {
+            if list.lines().any(|l| l.trim() == name) {
+                return Err(format!("fake failure of {name} (listed in fake-fail.txt)"));
+            }
+        }
+    }
+    let scen_path = dir.join("scenario.toml");
+    let text =
+        std::fs::read_to_string(&scen_path).map_err(|e| format!("{}: {e}", scen_path.display()))?;
+    let doc: toml::Value =
+        toml::from_str(&text).map_err(|e| format!("{}: {e}", scen_path.display()))?;
+    let mut x = [0.0; 3];
+    for (j, (path, _, _)) in FACTORS.iter().enumerate() {
+        x[j] = coded(j, number(&doc, path)?);
+    }
+    let seed = doc
+        .get("seed")
+        .and_then(toml::Value::as_integer)
+        .unwrap_or(0) as u64;
+    let sd = doc
+        .get("fake")
+        .and_then(|f| f.get("noise_sd"))
+        .and_then(|v| v.as_float().or_else(|| v.as_integer().map(|i| i as f64)))
+        .unwrap_or(0.0);
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let y = truth(x) + sd * normal(&mut rng);
+    println!("tilth-fake-sim (test double): {name}: X = {x:?}, seed {seed}, adhered_mass_kg = {y}");
+    let summary = serde_json::json!({
+        "tilth_version": "fake",
+        "seed": seed,
+        "particles": 1000,
+        "steps": 100,
+        "wall_time_s": 0.001,
+        "particle_steps_per_s": 1.0e8,
+        "finished": true,
+        "stopped_by": null,
+        "responses": { "adhered_mass_kg": y },
+    });
+    let mut ts = String::from("time_s,adhered_mass_kg\n");
+    for i in 0..=70 {
+        let t = 0.05 * i as f64;
+        ts += &format!("{t},{}\n", y * (1.0 - (-t / 0.5).exp()));
+    }
+    let w = |f: &str, s: &str| {
+        tilth_doe::write_atomic(&dir.join(f), s.as_bytes()).map_err(|e| format!("{f}: {e}"))
+    };
+    w("timeseries.csv", &ts)?;
+    w(
+        "summary.json",
+        &serde_json::to_string_pretty(&summary).expect("json"),
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn truth_is_equation_6() {
+        assert_eq!(truth([0.0; 3]), 3.26);
+        // At X = (1, 1, 1) every coefficient counts once.
+        assert!((truth([1.0; 3]) - EQ6.iter().sum::<f64>()).abs() < 1e-12);
+        assert!((coded(2, 61.55) - (-0.538)).abs() < 1e-12);
+    }
+}

@@ -1,0 +1,662 @@
+//! The campaign report: `report.md` and `report.html` (self-contained: the PNG charts are
+//! embedded as base64 data URIs) with the factor table, the Plackett-Burman table with effects
+//! and p-values, the Pareto chart, the response-surface ANOVA and equations in coded and
+//! actual units, contours, predicted vs actual, the candidates with their verified responses,
+//! the time series of the chosen run (when its directory has `timeseries.csv`), and at the end
+//! the chosen parameters and the relative error. Both files are rendered from one list of
+//! blocks, so they say the same thing.
+
+use crate::campaign::Campaign;
+use crate::error::{CampaignError, Result};
+use crate::result::*;
+use base64::Engine;
+use std::path::{Path, PathBuf};
+use tilth_plot::{
+    pareto_of_effects, predicted_vs_actual, response_surface_contour, time_series, ContourPlot,
+    ParetoChart, PredictedVsActual, Series, Threshold, TimeSeriesChart,
+};
+
+/// A number with 4 significant digits (scientific for very small or large magnitudes).
+pub fn num(x: f64) -> String {
+    tilth_doe::report::fmt_sig(x, 4)
+}
+
+/// A coded level: `+1`, `-1`, `0`, or 4 decimals (axial points, refinement boxes).
+fn coded(v: f64) -> String {
+    if v == v.round() {
+        if v == 0.0 {
+            "0".into()
+        } else {
+            format!("{v:+}")
+        }
+    } else {
+        format!("{v:+.4}")
+    }
+}
+
+fn opt(x: Option<f64>) -> String {
+    x.map(num).unwrap_or_default()
+}
+
+fn pval(p: Option<f64>) -> String {
+    tilth_doe::report::fmt_p(p)
+}
+
+/// A piece of the report.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Block {
+    /// Heading of level 1–3.
+    Heading(usize, String),
+    /// A paragraph.
+    Para(String),
+    /// A table: header and rows.
+    Table(Vec<String>, Vec<Vec<String>>),
+    /// A picture: caption and file (relative to the campaign directory).
+    Image(String, PathBuf),
+    /// Preformatted text.
+    Code(String),
+}
+
+/// Markdown of the blocks.
+pub fn to_markdown(blocks: &[Block]) -> String {
+    let mut s = String::new();
+    for b in blocks {
+        match b {
+            Block::Heading(l, t) => s += &format!("{} {t}\n\n", "#".repeat(*l)),
+            Block::Para(t) => s += &format!("{t}\n\n"),
+            Block::Table(h, rows) => {
+                s += &format!("| {} |\n", h.join(" | "));
+                s += &format!("|{}\n", "---|".repeat(h.len()));
+                for r in rows {
+                    s += &format!("| {} |\n", r.join(" | "));
+                }
+                s += "\n";
+            }
+            Block::Image(c, p) => s += &format!("![{c}]({})\n\n", p.to_string_lossy()),
+            Block::Code(t) => s += &format!("```\n{t}\n```\n\n"),
+        }
+    }
+    s
+}
+
+fn esc(t: &str) -> String {
+    t.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+}
+
+/// Self-contained HTML of the blocks; pictures are read from under `root` and embedded.
+pub fn to_html(title: &str, blocks: &[Block], root: &Path) -> Result<String> {
+    let mut s = format!(
+        "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>{}</title>\n<style>\n\
+         body {{ font-family: sans-serif; max-width: 62em; margin: 2em auto; padding: 0 1em; }}\n\
+         table {{ border-collapse: collapse; margin: 1em 0; }}\n\
+         th, td {{ border: 1px solid #bbb; padding: 0.2em 0.6em; text-align: right; }}\n\
+         th {{ background: #eee; }}\nimg {{ max-width: 100%; }}\npre {{ background: #f6f6f6; padding: 0.6em; white-space: pre-wrap; }}\n\
+         </style>\n</head>\n<body>\n",
+        esc(title)
+    );
+    for b in blocks {
+        match b {
+            Block::Heading(l, t) => s += &format!("<h{l}>{}</h{l}>\n", esc(t)),
+            Block::Para(t) => s += &format!("<p>{}</p>\n", esc(t)),
+            Block::Table(h, rows) => {
+                s += "<table>\n<tr>";
+                for c in h {
+                    s += &format!("<th>{}</th>", esc(c));
+                }
+                s += "</tr>\n";
+                for r in rows {
+                    s += "<tr>";
+                    for c in r {
+                        s += &format!("<td>{}</td>", esc(c));
+                    }
+                    s += "</tr>\n";
+                }
+                s += "</table>\n";
+            }
+            Block::Image(c, p) => {
+                let path = root.join(p);
+                let bytes = std::fs::read(&path).map_err(CampaignError::io(&path))?;
+                let b64 = base64::engine::general_purpose::STANDARD.encode(bytes);
+                s += &format!(
+                    "<figure><img alt=\"{0}\" src=\"data:image/png;base64,{b64}\"><figcaption>{0}</figcaption></figure>\n",
+                    esc(c)
+                );
+            }
+            Block::Code(t) => s += &format!("<pre>{}</pre>\n", esc(t)),
+        }
+    }
+    s += "</body>\n</html>\n";
+    Ok(s)
+}
+
+/// Value of a polynomial given by term names (`A`, `A:B`, `A^2`) and coefficients at the coded
+/// point `x` of the factors `names`.
+pub fn eval_terms(intercept: f64, terms: &[TermResult], names: &[String], x: &[f64]) -> f64 {
+    let val = |n: &str| names.iter().position(|m| m == n).map_or(0.0, |i| x[i]);
+    intercept
+        + terms
+            .iter()
+            .map(|t| {
+                let m: f64 = t
+                    .name
+                    .split(':')
+                    .map(|p| match p.strip_suffix("^2") {
+                        Some(b) => val(b).powi(2),
+                        None => val(p),
+                    })
+                    .product();
+                t.coefficient * m
+            })
+            .sum::<f64>()
+}
+
+fn plot_err(path: &Path) -> impl FnOnce(tilth_plot::PlotError) -> CampaignError + '_ {
+    move |source| CampaignError::Plot {
+        path: path.to_path_buf(),
+        source,
+    }
+}
+
+fn anova_table(rows: &[AnovaLine]) -> Block {
+    Block::Table(
+        [
+            "Source",
+            "Sum of squares",
+            "df",
+            "Mean square",
+            "F value",
+            "p-value",
+            "",
+        ]
+        .map(String::from)
+        .to_vec(),
+        rows.iter()
+            .map(|r| {
+                vec![
+                    r.source.clone(),
+                    num(r.sum_of_squares),
+                    r.df.to_string(),
+                    opt(r.mean_square),
+                    opt(r.f_value),
+                    pval(r.p_value),
+                    tilth_doe::report::stars(r.p_value).to_string(),
+                ]
+            })
+            .collect(),
+    )
+}
+
+fn stats_para(s: &FitStats) -> Block {
+    Block::Para(format!(
+        "R² = {:.4}, adjusted R² = {:.4}, predicted R² = {}, CV = {:.2} %, adequate precision = {:.3}, \
+         std. dev. = {}, mean = {}, model p = {}{}.",
+        s.r_squared,
+        s.adj_r_squared,
+        s.pred_r_squared.map_or("n/a".into(), |v| format!("{v:.4}")),
+        s.cv_percent,
+        s.adequate_precision,
+        num(s.std_dev),
+        num(s.mean),
+        pval(s.model_p_value),
+        s.lack_of_fit_p_value.map_or(String::new(), |p| format!(", lack of fit p = {}", pval(Some(p))))
+    ))
+}
+
+/// The blocks of the report; draws the charts into `report/` under the campaign directory.
+pub fn build(c: &Campaign, r: &CampaignResult) -> Result<Vec<Block>> {
+    let dir = c.dir.join("report");
+    std::fs::create_dir_all(&dir).map_err(CampaignError::io(&dir))?;
+    let unit = &r.unit;
+    let resp = format!("{} ({unit})", r.response);
+    let mut b = vec![Block::Heading(
+        1,
+        format!("Calibration campaign `{}`", r.campaign),
+    )];
+    b.push(Block::Para(format!(
+        "Response `{}` ({unit}); measured target {} {unit}; accepted relative error {:.2} %. {}",
+        r.response,
+        r.target,
+        100.0 * r.tolerance,
+        r.conclusion
+    )));
+    b.push(Block::Heading(2, "Factors".into()));
+    b.push(Block::Table(
+        [
+            "Factor",
+            "Scenario path",
+            "Low (−1)",
+            "Middle (0)",
+            "High (+1)",
+            "Unit",
+            "Description",
+        ]
+        .map(String::from)
+        .to_vec(),
+        r.factors
+            .iter()
+            .map(|f| {
+                vec![
+                    f.name.clone(),
+                    f.path.clone(),
+                    num(f.low),
+                    num(0.5 * (f.low + f.high)),
+                    num(f.high),
+                    f.unit.clone(),
+                    f.description.clone(),
+                ]
+            })
+            .collect(),
+    ));
+    // Screening.
+    let s = &r.screening;
+    b.push(Block::Heading(
+        2,
+        format!("Screening ({}, α = {})", s.design, s.alpha),
+    ));
+    let mut h = vec!["Run".to_string()];
+    h.extend(r.factors.iter().map(|f| f.name.clone()));
+    h.push(resp.clone());
+    b.push(Block::Table(
+        h,
+        s.runs
+            .iter()
+            .map(|run| {
+                let mut row = vec![run.name.clone()];
+                row.extend(run.coded.iter().map(|v| coded(*v)));
+                row.push(num(run.response));
+                row
+            })
+            .collect(),
+    ));
+    b.push(Block::Table(
+        [
+            "Factor",
+            "Effect",
+            "Sum of squares",
+            "Contribution %",
+            "t value",
+            "p-value",
+            "Significant",
+        ]
+        .map(String::from)
+        .to_vec(),
+        s.terms
+            .iter()
+            .map(|t| {
+                vec![
+                    t.name.clone(),
+                    num(t.effect),
+                    num(t.sum_of_squares),
+                    format!("{:.2}", t.contribution_percent),
+                    opt(t.t_value),
+                    pval(t.p_value),
+                    if t.significant {
+                        "yes".into()
+                    } else {
+                        "".into()
+                    },
+                ]
+            })
+            .collect(),
+    ));
+    b.push(stats_para(&s.stats));
+    let pareto = PathBuf::from("report/pareto.png");
+    let mut chart = ParetoChart::new(
+        "Pareto chart of the screening effects",
+        s.terms.iter().map(|t| t.name.clone()).collect(),
+        s.terms.iter().map(|t| t.t_value.unwrap_or(0.0)).collect(),
+    );
+    if let Some(t) = s.t_limit {
+        chart.thresholds.push(Threshold {
+            label: format!("t-value limit (α = {})", s.alpha),
+            value: t,
+        });
+    }
+    pareto_of_effects(c.dir.join(&pareto), &chart).map_err(plot_err(&pareto))?;
+    b.push(Block::Image(
+        "Pareto chart of the screening effects (|t|), with the t-value limit".into(),
+        pareto,
+    ));
+    b.push(Block::Para(format!(
+        "Significant at α = {}: {}. Carried into the response surface: {}.{}",
+        s.alpha,
+        if s.significant.is_empty() {
+            "none".into()
+        } else {
+            s.significant.join(", ")
+        },
+        s.surface_factors.join(", "),
+        s.note
+            .as_ref()
+            .map(|n| format!(" {n}."))
+            .unwrap_or_default()
+    )));
+    // Response-surface rounds.
+    for round in &r.rounds {
+        let title = if round.round == 0 {
+            format!("Response surface ({})", round.design)
+        } else {
+            format!("Refinement round {} ({})", round.round, round.design)
+        };
+        b.push(Block::Heading(2, title));
+        b.push(Block::Para(format!(
+            "Varied: {}. Held at their middle level: {}.",
+            round
+                .ranges
+                .iter()
+                .map(|f| format!("{} ∈ [{}, {}]", f.name, num(f.low), num(f.high)))
+                .collect::<Vec<_>>()
+                .join(", "),
+            if round.held.is_empty() {
+                "none".into()
+            } else {
+                round
+                    .held
+                    .iter()
+                    .map(|f| format!("{} = {}", f.name, num(f.value)))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            }
+        )));
+        let names: Vec<String> = round.ranges.iter().map(|f| f.name.clone()).collect();
+        let mut h = vec!["Run".to_string()];
+        h.extend(names.iter().cloned());
+        h.push(resp.clone());
+        b.push(Block::Table(
+            h,
+            round
+                .runs
+                .iter()
+                .map(|run| {
+                    let mut row = vec![run.name.clone()];
+                    row.extend(run.coded.iter().map(|v| coded(*v)));
+                    row.push(num(run.response));
+                    row
+                })
+                .collect(),
+        ));
+        b.push(Block::Heading(3, "ANOVA of the quadratic model".into()));
+        b.push(anova_table(&round.anova));
+        b.push(stats_para(&round.stats));
+        b.push(Block::Heading(3, "Equations".into()));
+        b.push(Block::Code(format!(
+            "coded units:  {}\nactual units: {}",
+            round.equation_coded, round.equation_actual
+        )));
+        let tag = if round.round == 0 {
+            String::new()
+        } else {
+            format!("-refine{}", round.round)
+        };
+        let pva = PathBuf::from(format!("report/predicted_vs_actual{tag}.png"));
+        let fitted: Vec<f64> = round
+            .runs
+            .iter()
+            .map(|run| eval_terms(round.intercept, &round.terms, &names, &run.coded))
+            .collect();
+        let mut chart = PredictedVsActual::new(
+            r.response.clone(),
+            unit.clone(),
+            round.runs.iter().map(|x| x.response).collect(),
+            fitted,
+        );
+        chart.labels = (1..=round.runs.len()).map(|i| i.to_string()).collect();
+        predicted_vs_actual(c.dir.join(&pva), &chart).map_err(plot_err(&pva))?;
+        b.push(Block::Image(
+            "Predicted vs actual (design runs)".into(),
+            pva,
+        ));
+        let k = names.len();
+        for i in 0..k {
+            for j in i + 1..k {
+                let (fi, fj) = (&round.ranges[i], &round.ranges[j]);
+                let f = |x: f64, y: f64| {
+                    let mut p = vec![0.0; k];
+                    p[i] = (x - 0.5 * (fi.low + fi.high)) / (0.5 * (fi.high - fi.low));
+                    p[j] = (y - 0.5 * (fj.low + fj.high)) / (0.5 * (fj.high - fj.low));
+                    eval_terms(round.intercept, &round.terms, &names, &p)
+                };
+                let path =
+                    PathBuf::from(format!("report/contour{tag}-{}-{}.png", fi.name, fj.name));
+                let unit_of = |n: &str| {
+                    r.factors
+                        .iter()
+                        .find(|x| x.name == n)
+                        .map(|x| x.unit.clone())
+                        .unwrap_or_default()
+                };
+                let label = |n: &str| {
+                    let u = unit_of(n);
+                    if u.is_empty() {
+                        n.to_string()
+                    } else {
+                        format!("{n} ({u})")
+                    }
+                };
+                let mut plot = ContourPlot::new(
+                    format!(
+                        "{} over {} and {} (others at the centre)",
+                        r.response, fi.name, fj.name
+                    ),
+                    label(&fi.name),
+                    label(&fj.name),
+                    resp.clone(),
+                    (fi.low, fi.high),
+                    (fj.low, fj.high),
+                    &f,
+                );
+                plot.resolution = 61;
+                plot.design_points = round
+                    .runs
+                    .iter()
+                    .map(|run| {
+                        (
+                            fi.low + 0.5 * (run.coded[i] + 1.0) * (fi.high - fi.low),
+                            fj.low + 0.5 * (run.coded[j] + 1.0) * (fj.high - fj.low),
+                        )
+                    })
+                    .collect();
+                response_surface_contour(c.dir.join(&path), &plot).map_err(plot_err(&path))?;
+                b.push(Block::Image(
+                    format!(
+                        "Contours of {} over {} and {}",
+                        r.response, fi.name, fj.name
+                    ),
+                    path,
+                ));
+            }
+        }
+        b.push(Block::Heading(
+            3,
+            "Candidate solutions and verification".into(),
+        ));
+        if let Some((lo, hi)) = round.reachable {
+            b.push(Block::Para(format!(
+                "The model reaches [{}, {}] {unit} over this box; solutions of ŷ = {} {unit}:",
+                num(lo),
+                num(hi),
+                r.target
+            )));
+        }
+        let mut h = vec!["Run".to_string()];
+        h.extend(names.iter().cloned());
+        h.extend([
+            format!("Predicted ({unit})"),
+            format!("Verified ({unit})"),
+            "Relative error %".into(),
+        ]);
+        b.push(Block::Table(
+            h,
+            round
+                .candidates
+                .iter()
+                .map(|cand| {
+                    let mut row = vec![cand.run.clone()];
+                    row.extend(cand.actual.iter().map(|v| num(*v)));
+                    row.extend([
+                        num(cand.predicted),
+                        num(cand.verified),
+                        format!("{:.2}", 100.0 * cand.relative_error),
+                    ]);
+                    row
+                })
+                .collect(),
+        ));
+    }
+    // The chosen set.
+    b.push(Block::Heading(2, "Chosen parameters".into()));
+    match &r.chosen {
+        Some(ch) => {
+            if let Some(p) = time_series_chart(c, &ch.run, &r.response)? {
+                b.push(Block::Image(
+                    format!("Time series of the chosen run {}", ch.run),
+                    p,
+                ));
+            }
+            b.push(Block::Table(
+                ["Factor", "Scenario path", "Value", "Unit"]
+                    .map(String::from)
+                    .to_vec(),
+                ch.parameters
+                    .iter()
+                    .map(|p| vec![p.name.clone(), p.path.clone(), num(p.value), p.unit.clone()])
+                    .collect(),
+            ));
+            b.push(Block::Para(format!(
+                "Verification run {}: {} = {} {unit} (predicted {} {unit}) against the measured {} {unit}: \
+                 relative error {:.2} % ({} the tolerance of {:.2} %).",
+                ch.run,
+                r.response,
+                num(ch.verified),
+                num(ch.predicted),
+                r.target,
+                100.0 * ch.relative_error,
+                if r.within_tolerance { "within" } else { "NOT within" },
+                100.0 * r.tolerance
+            )));
+        }
+        None => b.push(Block::Para(r.conclusion.clone())),
+    }
+    Ok(b)
+}
+
+/// A chart of the chosen run's `timeseries.csv` (first column time in s; the response column,
+/// or else every other numeric column), when the file exists.
+fn time_series_chart(c: &Campaign, run: &str, response: &str) -> Result<Option<PathBuf>> {
+    let csv_path = c.run_dir(run).join("timeseries.csv");
+    let Ok(text) = std::fs::read_to_string(&csv_path) else {
+        return Ok(None);
+    };
+    let Ok(table) = tilth_doe::DataTable::from_csv_str_raw(&text) else {
+        return Ok(None);
+    };
+    let header = table.header().to_vec();
+    let Some(tcol) = header.first() else {
+        return Ok(None);
+    };
+    let Ok(time) = table.numeric_column(tcol) else {
+        return Ok(None);
+    };
+    let cols: Vec<&String> = if header.iter().any(|h| h == response) {
+        header.iter().filter(|h| *h == response).collect()
+    } else {
+        header.iter().skip(1).collect()
+    };
+    let series: Vec<Series> = cols
+        .into_iter()
+        .filter_map(|h| {
+            table
+                .numeric_column(h)
+                .ok()
+                .map(|v| Series::new(h.clone(), v))
+        })
+        .collect();
+    if series.is_empty() {
+        return Ok(None);
+    }
+    let path = PathBuf::from("report/timeseries.png");
+    let chart = TimeSeriesChart::new(format!("Run {run}"), response.to_string(), time, series);
+    time_series(c.dir.join(&path), &chart).map_err(plot_err(&path))?;
+    Ok(Some(path))
+}
+
+/// Write `report.md` and `report.html` (atomically) for a finished campaign.
+pub fn write_report(c: &Campaign, r: &CampaignResult) -> Result<()> {
+    let blocks = build(c, r)?;
+    let md = to_markdown(&blocks);
+    let html = to_html(
+        &format!("Calibration campaign {}", r.campaign),
+        &blocks,
+        &c.dir,
+    )?;
+    for (name, text) in [("report.md", md), ("report.html", html)] {
+        let p = c.dir.join(name);
+        tilth_doe::write_atomic(&p, text.as_bytes()).map_err(CampaignError::io(&p))?;
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn polynomial_terms_evaluate_like_the_paper_equation() {
+        // Paper Eq. (6) at X = (0.5, −1, 0.2).
+        let coef = [
+            ("X1", -0.3),
+            ("X2", -0.18),
+            ("X3", 0.53),
+            ("X1:X2", -0.078),
+            ("X1:X3", -0.065),
+            ("X2:X3", 0.015),
+            ("X1^2", 0.22),
+            ("X2^2", 0.48),
+            ("X3^2", -0.072),
+        ];
+        let terms: Vec<TermResult> = coef
+            .iter()
+            .map(|(n, c)| TermResult {
+                name: n.to_string(),
+                effect: 0.0,
+                coefficient: *c,
+                sum_of_squares: 0.0,
+                contribution_percent: 0.0,
+                t_value: None,
+                p_value: None,
+                significant: false,
+            })
+            .collect();
+        let names: Vec<String> = ["X1", "X2", "X3"].map(String::from).to_vec();
+        let (x1, x2, x3) = (0.5, -1.0, 0.2);
+        let truth = 3.26 - 0.3 * x1 - 0.18 * x2 + 0.53 * x3 - 0.078 * x1 * x2 - 0.065 * x1 * x3
+            + 0.015 * x2 * x3
+            + 0.22 * x1 * x1
+            + 0.48 * x2 * x2
+            - 0.072 * x3 * x3;
+        assert!((eval_terms(3.26, &terms, &names, &[x1, x2, x3]) - truth).abs() < 1e-14);
+    }
+
+    #[test]
+    fn markdown_and_html_say_the_same() {
+        let blocks = vec![
+            Block::Heading(2, "T <1>".into()),
+            Block::Table(
+                vec!["a".into(), "b".into()],
+                vec![vec!["1".into(), "2".into()]],
+            ),
+        ];
+        let md = to_markdown(&blocks);
+        assert!(
+            md.contains("## T <1>") && md.contains("| a | b |\n|---|---|\n| 1 | 2 |"),
+            "{md}"
+        );
+        let html = to_html("x", &blocks, Path::new(".")).unwrap();
+        assert!(
+            html.contains("<h2>T &lt;1&gt;</h2>") && html.contains("<td>1</td><td>2</td>"),
+            "{html}"
+        );
+    }
+}

@@ -1,0 +1,39 @@
+//! The shipped paper campaign must load, and every factor path must name a number of the
+//! shipped full-scale scenario `scenarios/paper.toml` at the paper's calibrated values / middle
+//! levels (SPEC §2: C = 0.09, E = 0.81, G = 61.55, the others at mid level).
+
+use std::path::Path;
+use tilth_campaign::{patch, Campaign, CampaignConfig};
+
+#[test]
+fn the_paper_campaign_matches_the_paper_scenario() {
+    let file = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/campaigns/paper.toml"));
+    let cfg = CampaignConfig::load(file).unwrap();
+    assert_eq!(cfg.factors.len(), 8);
+    assert_eq!(cfg.target, 3.23205);
+    let dir = std::env::temp_dir().join(format!("tilth-campaign-shipped-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    // Creating the directory checks every path against the base scenario.
+    let c = Campaign::create(file, &dir).unwrap();
+    let base: toml::Value =
+        toml::from_str(&std::fs::read_to_string(dir.join("base_scenario.toml")).unwrap()).unwrap();
+    for f in &c.cfg.factors {
+        let v = patch::get_number(&base, &f.path).unwrap();
+        let expect = match f.name.as_str() {
+            "C" => 0.09,
+            "E" => 0.81,
+            "G" => 61.55,
+            _ => 0.5 * (f.low + f.high),
+        };
+        assert!(
+            (v - expect).abs() < 1e-9 * expect.abs().max(1.0),
+            "{} = {v}, expected {expect}",
+            f.path
+        );
+    }
+    let plan = tilth_campaign::plan::plan_text(&c.cfg, file).unwrap();
+    assert!(
+        plan.contains("3 factors: 17 runs") && plan.contains("Total runs: 34"),
+        "{plan}"
+    );
+}
