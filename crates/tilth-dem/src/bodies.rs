@@ -52,6 +52,9 @@ pub struct BodyPart {
     pub power: f64,
     /// Work done on the particles since the start (J): ∫ power dt.
     pub work: f64,
+    /// Force the particles exert on each triangle (N), filled when the body's
+    /// `record_triangle_forces` is set (empty otherwise).
+    pub triangle_force: Vec<DVec3>,
 }
 
 impl BodyPart {
@@ -64,6 +67,7 @@ impl BodyPart {
             torque: DVec3::ZERO,
             power: 0.0,
             work: 0.0,
+            triangle_force: Vec::new(),
         }
     }
 }
@@ -79,6 +83,9 @@ pub struct Body {
     pub placement: DVec3,
     /// Add rolling-resistance torque to the part torques (default false, as EDEM).
     pub include_rolling_in_loads: bool,
+    /// Keep the force on every triangle of every part (`BodyPart::triangle_force`), e.g. for
+    /// pressure maps in ParaView (default false: it costs a pass over all triangles per step).
+    pub record_triangle_forces: bool,
     /// Largest distance of a vertex from the body origin, body frame (m).
     rho: f64,
 }
@@ -101,6 +108,7 @@ impl Body {
             schedule,
             placement,
             include_rolling_in_loads: false,
+            record_triangle_forces: false,
             rho,
         }
     }
@@ -179,6 +187,9 @@ struct CandidateOut {
     touching: bool,
     overlap: f64,
     violation: f64,
+    /// Load on the part per contact: (triangle, force) of the first `contacts` entries.
+    contacts: u8,
+    per_contact: [(u32, DVec3); MAX_PATCHES],
 }
 
 /// A particle in contact with a body part at the last force evaluation (for sensors).
@@ -250,7 +261,7 @@ impl BodyContacts {
             self.built_at.push(pose);
             for (q, part) in body.parts.iter().enumerate() {
                 let bb = part.mesh.bounding_box();
-                for i in 0..k.pos.len() {
+                for (i, &id) in ids.iter().enumerate().take(k.pos.len()) {
                     let reach = k.radius[i] + self.skin;
                     let x = pose.inverse_transform_point(k.pos[i]);
                     if x.cmplt(bb.min - DVec3::splat(reach)).any()
@@ -262,13 +273,13 @@ impl BodyContacts {
                     if self.near.is_empty() {
                         continue;
                     }
-                    let kk = key(ids[i], b as u16, q as u16);
+                    let kk = key(id, b as u16, q as u16);
                     let mut c = match self.old.binary_search_by_key(&kk, |e| e.0) {
                         Ok(at) => self.old[at].1,
                         Err(_) => Candidate::default(),
                     };
                     c.slot = i as u32;
-                    c.id = ids[i];
+                    c.id = id;
                     c.body = b as u16;
                     c.part = q as u16;
                     self.cand.push(c);
@@ -397,6 +408,10 @@ fn candidate_forces(
         out.rolling += f.rolling_i;
         out.elastic += f.elastic_energy;
         out.load_force -= f.force;
+        if (out.contacts as usize) < MAX_PATCHES {
+            out.per_contact[out.contacts as usize] = (mc.triangle, -f.force);
+            out.contacts += 1;
+        }
         out.load_torque += (xc - reference).cross(-f.force);
         if body.include_rolling_in_loads {
             out.load_torque -= f.rolling_i;
@@ -453,10 +468,16 @@ pub(crate) fn body_forces(
         }
     }
     for b in bodies.iter_mut() {
+        let record = b.record_triangle_forces;
         for p in &mut b.parts {
             p.force = DVec3::ZERO;
             p.torque = DVec3::ZERO;
             p.power = 0.0;
+            if record {
+                p.triangle_force.clear();
+                p.triangle_force
+                    .resize(p.mesh.triangle_count(), DVec3::ZERO);
+            }
         }
     }
     let Accumulators {
@@ -478,6 +499,11 @@ pub(crate) fn body_forces(
         p.force += o.load_force;
         p.torque += o.load_torque;
         p.power += o.power;
+        if !p.triangle_force.is_empty() {
+            for &(t, f) in &o.per_contact[..o.contacts as usize] {
+                p.triangle_force[t as usize] += f;
+            }
+        }
         if o.violation > 0.0 {
             v.record(o.violation, i, None);
         }

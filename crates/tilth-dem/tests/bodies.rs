@@ -237,3 +237,55 @@ fn thin_blade_at_tip_speed_is_not_tunnelled_through() {
         );
     }
 }
+
+#[test]
+fn per_triangle_forces_add_up_to_the_part_force() {
+    // a sphere resting across a triangle edge of a coarse plate: its weight is carried by
+    // the triangle of its one contact, and the per-triangle forces sum to the part's force
+    let g = DVec3::new(0.0, 0.0, -9.81);
+    let mut w = floor_world(hertz(0.3, 0.5, 0.0), None, g);
+    let m = plate(
+        "plate",
+        DVec3::new(-0.05, -0.05, 0.02),
+        DVec3::X,
+        DVec3::Y,
+        0.1,
+        0.1,
+        0.01,
+    )
+    .unwrap();
+    let mut body = Body::new(
+        "plate",
+        vec![BodyPart::new("plate", m, 1)],
+        MotionSchedule::stationary(),
+        DVec3::ZERO,
+    );
+    body.record_triangle_forces = true;
+    w.add_body(body).unwrap();
+    for (x, y) in [(0.0, 0.0), (0.0131, -0.0217), (-0.03, 0.011)] {
+        w.add_particle(DVec3::new(x, y, 0.02 + R * 0.999), R, 0)
+            .unwrap();
+    }
+    let dt = 0.1 * w.time_step(1.0).unwrap().dt;
+    w.run(dt, 20_000).unwrap();
+    let part = &w.bodies()[0].parts[0];
+    assert_eq!(part.triangle_force.len(), part.mesh.triangle_count());
+    let sum: DVec3 = part.triangle_force.iter().copied().sum();
+    let weight = 3.0 * mass(&SOIL, R) * 9.81;
+    assert!(
+        (sum - part.force).length() < 1e-12 * weight,
+        "{sum} vs {}",
+        part.force
+    );
+    assert!(
+        (part.force.z + weight).abs() < 1e-6 * weight,
+        "{}",
+        part.force
+    );
+    let loaded = part
+        .triangle_force
+        .iter()
+        .filter(|f| **f != DVec3::ZERO)
+        .count();
+    assert!((1..=3).contains(&loaded), "{loaded} triangles loaded");
+}

@@ -222,9 +222,9 @@ fn read_sensors(world: &World, plan: &Plan, finder: &mut ClusterFinder) -> Readi
     finder.adhered(&flags, edges.iter().copied(), &mut adhered);
     let touching: Vec<bool> = flags.iter().map(|f| f & TOUCHES_TOOL != 0).collect();
     let mut adhered_by_zone = vec![0u64; plan.zones.boxes.len()];
-    for i in 0..n {
-        let z = p.zone[i] as usize;
-        if adhered[i] && z > 0 && z <= adhered_by_zone.len() {
+    for (&z, _) in p.zone.iter().zip(&adhered).filter(|(_, &a)| a) {
+        let z = z as usize;
+        if z > 0 && z <= adhered_by_zone.len() {
             adhered_by_zone[z - 1] += 1;
         }
     }
@@ -344,17 +344,18 @@ fn frame(world: &World, r: &Reading, frames: &mut FrameSet) -> Result<(), Output
                 .iter()
                 .map(|x| pose.transform_point(*x).to_array())
                 .collect();
-            posed.push((part.name.clone(), v, part));
+            let f: Vec<[f64; 3]> = part.triangle_force.iter().map(|x| x.to_array()).collect();
+            posed.push((part.name.clone(), v, f, part));
         }
     }
     let meshes: Vec<MeshFrame> = posed
         .iter()
-        .map(|(name, v, part)| MeshFrame {
+        .map(|(name, v, f, part)| MeshFrame {
             name,
             vertices: v,
             triangles: part.mesh.triangles(),
             region: Some(part.mesh.regions()),
-            force: None,
+            force: (f.len() == part.mesh.triangle_count()).then_some(f.as_slice()),
         })
         .collect();
     frames.write_frame(t, &f, &meshes)?;
@@ -383,7 +384,9 @@ fn write_checkpoint(
 /// Add the scenario's tools to the world as moving bodies.
 fn add_tools(s: &Scenario, world: &mut World) -> Result<(), RunError> {
     let tools = crate::tools::build(s).map_err(|e| RunError::Invalid(e.to_string()))?;
-    for b in tools.bodies {
+    for mut b in tools.bodies {
+        // per-triangle forces go into the ParaView frames of the tool
+        b.record_triangle_forces = s.output.vtk;
         world.add_body(b)?;
     }
     Ok(())

@@ -79,11 +79,11 @@ impl ClusterFinder {
 
 /// Sum of `mass[i]` over marked particles, kg.
 pub fn marked_mass(mass: &[f64], marked: &[bool]) -> f64 {
+    // a fold from +0.0: an empty f64 `sum()` is −0.0
     mass.iter()
         .zip(marked)
         .filter(|(_, &m)| m)
-        .map(|(m, _)| m)
-        .sum()
+        .fold(0.0, |acc, (m, _)| acc + m)
 }
 
 #[cfg(test)]
