@@ -1,0 +1,91 @@
+//! `tilth doe analyze --plots`: the pictures of an analysis exist, decode, and carry ink; the
+//! BBD analysis gives one contour per factor pair, the PB screening none (a linear model).
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+fn analyze(args: &[&str], dir: &Path) {
+    let _ = std::fs::remove_dir_all(dir);
+    let out = Command::new(env!("CARGO_BIN_EXE_tilth"))
+        .current_dir(root())
+        .args(["doe", "analyze"])
+        .args(args)
+        .arg("--plots")
+        .arg(dir)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+/// Decodes and returns the share of non-white pixels.
+fn ink(path: &Path) -> f64 {
+    let img = image::open(path)
+        .unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+        .to_rgb8();
+    assert!(img.width() >= 600 && img.height() >= 400);
+    let dark = img
+        .pixels()
+        .filter(|p| p.0.iter().any(|&c| c < 200))
+        .count();
+    dark as f64 / (img.width() * img.height()) as f64
+}
+
+#[test]
+fn analysis_pictures_are_written() {
+    let tmp = Path::new(env!("CARGO_TARGET_TMPDIR"));
+    let bbd = tmp.join("plots-bbd");
+    analyze(
+        &[
+            "examples/paper_bbd.csv",
+            "--response",
+            "Q",
+            "--factors",
+            "C,E,G",
+            "--model",
+            "quadratic",
+            "--ranges-file",
+            "examples/paper_ranges.csv",
+        ],
+        &bbd,
+    );
+    let mut names: Vec<String> = std::fs::read_dir(&bbd)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    assert_eq!(
+        names,
+        [
+            "contour_C_E.png",
+            "contour_C_G.png",
+            "contour_E_G.png",
+            "pareto.png",
+            "predicted_vs_actual.png"
+        ]
+    );
+    for n in &names {
+        let share = ink(&bbd.join(n));
+        // filled contours are mostly colour; charts are mostly white with ink
+        assert!(share > 0.01 && share < 0.99, "{n}: {share}");
+    }
+    let pb = tmp.join("plots-pb");
+    analyze(
+        &[
+            "examples/paper_pb12.csv",
+            "--response",
+            "Q",
+            "--factors",
+            "A,B,C,D,E,F,G,H",
+        ],
+        &pb,
+    );
+    assert_eq!(std::fs::read_dir(&pb).unwrap().count(), 2);
+}
