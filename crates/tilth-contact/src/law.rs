@@ -1,7 +1,8 @@
 //! The pair law: Hertz | JKR normal force, linear cohesion, restitution damping, Mindlin
 //! tangential spring with Coulomb limit and CDT rolling, composed like LAMMPS `pair granular`
 //! (SPEC §3). One [`PairLaw`] per material pair; [`PairLaw::compute`] is the engine's hot loop:
-//! a `match` on a small enum, no allocation, everything radius-independent precomputed.
+//! a `match` on a small enum, no allocation, everything radius-independent precomputed; JKR
+//! warm-starts its root from the history and takes R*^{1/3} from the caller's [`RadiusCache`].
 
 use glam::DVec3;
 
@@ -117,6 +118,43 @@ pub struct ContactHistory {
     pub shear: [f64; 3],
     /// Hysteretic JKR: the pair has touched (δ ≥ 0) and not yet broken (δ < −δc).
     pub bonded: bool,
+    /// JKR: √a (m^{1/2}) of the last evaluation, the warm start of the next root solve
+    /// ([`crate::normal::jkr::largest_quartic_root_from`]); 0 = none. Only a starting point:
+    /// the solver converges to the same root whatever it holds, so f32 is enough (and keeps the
+    /// history at 32 bytes).
+    #[serde(default)]
+    pub sqrt_a: f32,
+}
+
+/// A one-entry memo of R* ↦ R*^{1/3} for the JKR law's hot loop: in a monodisperse (or
+/// few-size) system consecutive contacts share R*, and the cube root is then looked up.
+/// Returns exactly `r.cbrt()`, so results do not depend on the order of the calls.
+#[derive(Clone, Copy, Debug)]
+pub struct RadiusCache {
+    r: f64,
+    cbrt: f64,
+}
+
+impl Default for RadiusCache {
+    fn default() -> Self {
+        // NaN never compares equal: the first call computes.
+        RadiusCache {
+            r: f64::NAN,
+            cbrt: f64::NAN,
+        }
+    }
+}
+
+impl RadiusCache {
+    /// R*^{1/3} for R* = `r` (m).
+    #[inline]
+    pub fn cbrt(&mut self, r: f64) -> f64 {
+        if r != self.r {
+            self.r = r;
+            self.cbrt = r.cbrt();
+        }
+        self.cbrt
+    }
 }
 
 /// What one contact does to its two bodies this step.
@@ -276,6 +314,18 @@ impl PairLaw {
         c: &ContactGeometry,
         history: &mut ContactHistory,
     ) -> Option<ContactForces> {
+        self.compute_cached(c, history, &mut RadiusCache::default())
+    }
+
+    /// As [`PairLaw::compute`], with a [`RadiusCache`] the caller keeps across contacts (the
+    /// engine keeps one per thread). The result is the same as `compute`'s for any cache state.
+    #[inline]
+    pub fn compute_cached(
+        &self,
+        c: &ContactGeometry,
+        history: &mut ContactHistory,
+        cache: &mut RadiusCache,
+    ) -> Option<ContactForces> {
         let d = c.delta;
         let r = c.r_star;
         // √(R* δ⁺): Sₙ = 2E*√(R*δ⁺), Sₜ = 8G*√(R*δ⁺) (SPEC §3); Hertz Fₙ = (4/3)E*√(R*δ)·δ.
@@ -292,7 +342,7 @@ impl PairLaw {
                 (f, f, 0.4 * f * d)
             }
             Normal::Jkr { jkr, hysteretic } => {
-                let r_cbrt = r.cbrt();
+                let r_cbrt = cache.cbrt(r);
                 if d >= 0.0 {
                     history.bonded = true;
                 } else if d.is_nan()
@@ -302,13 +352,17 @@ impl PairLaw {
                     *history = ContactHistory::default();
                     return None;
                 }
-                let x = jkr.sqrt_contact_radius_with(d, r, r_cbrt);
+                // Warm start from the last step's √a (SPEC §3 JKR; same largest root).
+                let x = jkr.sqrt_contact_radius_from(d, r, history.sqrt_a as f64, r_cbrt);
+                history.sqrt_a = x as f32;
                 let a = x * x;
-                let f_rep = jkr.repulsive_force(a, r);
+                let inv_r = 1.0 / r;
+                // 4E*a³/(3R*) and 4√(πγE*) a^{3/2} = coeff·a·√a (N).
+                let f_rep = jkr.repulsive_force_inv(a, inv_r);
                 (
-                    f_rep - jkr.adhesion(a),
+                    f_rep - jkr.adhesion_from_sqrt(a, x),
                     f_rep,
-                    jkr.energy_with(a, r, r_cbrt),
+                    jkr.energy_from_sqrt(x, r, inv_r, r_cbrt),
                 )
             }
         };

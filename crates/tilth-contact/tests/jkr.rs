@@ -7,7 +7,7 @@ use common::*;
 use glam::DVec3;
 use std::f64::consts::PI;
 use tilth_contact::equivalent::effective_youngs_modulus;
-use tilth_contact::normal::jkr::largest_quartic_root;
+use tilth_contact::normal::jkr::{largest_quartic_root, largest_quartic_root_from};
 use tilth_contact::{
     ContactGeometry, ContactHistory, Interaction, Jkr, JkrVariant, NormalModel, PairLaw,
     RollingModel,
@@ -428,4 +428,97 @@ fn edem_variant_is_conservative_and_hysteretic_loses_the_adhesion_work() {
         "{e_hyst} vs {expected}"
     );
     println!("JKR e = 1 impacts at {v} m/s: edem v_out/v_in = {e_edem:.6}, hysteretic {e_hyst:.6} (theory {expected:.6})");
+}
+
+#[test]
+fn warm_started_solver_finds_the_same_largest_root_from_any_start() {
+    // Warm starts above the root, below it, near and left of the minimum of f, at 0, negative,
+    // NaN and absurdly large: the result is always the largest root to machine precision
+    // (residual < 4ε of the terms, f' > 0) and as close to the cold-started root as two roots
+    // with such residuals can be: |x − x_cold| ≤ 8ε (x⁴ + px + |q|) / f'(x) (the root's
+    // condition number; a few ulps except near the double root at the minimum of δ(a)).
+    let e_star = effective_youngs_modulus(&SOIL, &SOIL);
+    let mut worst_res: f64 = 0.0;
+    let mut worst_ulps: f64 = 0.0;
+    for gi in 0..=12 {
+        let gamma = 10f64.powf(-3.0 + 0.5 * gi as f64);
+        let jkr = Jkr::new(gamma, e_star);
+        for r in [0.5e-3, 4e-3] {
+            let dc = jkr.critical_separation(r);
+            let p = r * (4.0 * PI * gamma / e_star).sqrt();
+            let x_min = (p / 4.0).cbrt();
+            for k in 0..=60 {
+                let d = -dc + (dc + r) * (k as f64 / 60.0).powi(3);
+                let q = d * r;
+                let cold = largest_quartic_root(p, q);
+                let warms = [
+                    cold,
+                    cold * (1.0 + 1e-3),
+                    cold * (1.0 - 1e-3),
+                    cold * 0.5,
+                    cold * 3.0,
+                    x_min * (1.0 + 1e-9),
+                    x_min,
+                    0.5 * x_min,
+                    0.0,
+                    -cold,
+                    f64::NAN,
+                    1e3,
+                    1e80,
+                    f64::INFINITY,
+                    f64::MAX,
+                    (cold as f32) as f64,
+                ];
+                for w in warms {
+                    let x = largest_quartic_root_from(p, q, w);
+                    let res = (x.powi(4) - p * x - q).abs() / (x.powi(4) + p * x + q.abs());
+                    worst_res = worst_res.max(res);
+                    assert!(
+                        res < 4.0 * f64::EPSILON,
+                        "γ {gamma} δ {d} warm {w}: residual {res}"
+                    );
+                    assert!(
+                        4.0 * x.powi(3) > p,
+                        "not the largest root: γ {gamma} δ {d} warm {w}"
+                    );
+                    let bound =
+                        8.0 * f64::EPSILON * (x.powi(4) + p * x + q.abs()) / (4.0 * x.powi(3) - p);
+                    assert!(
+                        (x - cold).abs() <= bound,
+                        "γ {gamma} δ {d} warm {w}: {x} vs cold {cold} (bound {bound})"
+                    );
+                    worst_ulps = worst_ulps.max((x - cold).abs() / (cold * f64::EPSILON));
+                }
+            }
+        }
+    }
+    println!("warm-started JKR solver: worst residual {worst_res:.2e}, worst distance from the cold root {worst_ulps:.1} ulp");
+}
+
+#[test]
+fn law_with_history_warm_start_matches_a_fresh_solve() {
+    // A slow load–unload cycle through the law (the history carries √a from step to step)
+    // gives the same force as a fresh solve (no history) at every δ, to a few ulps.
+    let l = law(GAMMA, JkrVariant::Edem);
+    let dc = l.range(R_STAR);
+    let mut h = ContactHistory::default();
+    let mut worst: f64 = 0.0;
+    for k in 0..=4000 {
+        let s = k as f64 / 4000.0;
+        let d = -dc + (dc + 2e-4) * (1.0 - (2.0 * s - 1.0).abs());
+        let warm = l.compute(&at_rest(d), &mut h).unwrap();
+        let fresh = l
+            .compute(&at_rest(d), &mut ContactHistory::default())
+            .unwrap();
+        assert!(h.sqrt_a > 0.0);
+        let e = rel(warm.normal_force, fresh.normal_force);
+        worst = worst.max(e);
+        assert!(
+            e < 1e-13,
+            "δ = {d}: {} vs {}",
+            warm.normal_force,
+            fresh.normal_force
+        );
+    }
+    println!("JKR law, warm vs fresh start: worst relative force difference {worst:.2e}");
 }

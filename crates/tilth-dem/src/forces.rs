@@ -16,7 +16,7 @@ use crate::neighbours::NeighbourList;
 use crate::walls::Wall;
 use glam::DVec3;
 use rayon::prelude::*;
-use tilth_contact::{ContactForces, ContactGeometry, ContactHistory, PairLaw};
+use tilth_contact::{ContactForces, ContactGeometry, ContactHistory, PairLaw, RadiusCache};
 
 /// The per-particle sums a force pass fills: contact force (N), tangential torque (N m),
 /// rolling torque before the clamp (N m), elastic energy (J).
@@ -101,6 +101,21 @@ impl Kernel<'_> {
         h: &mut ContactHistory,
         v: &mut Violation,
     ) -> Option<ContactForces> {
+        self.pair_cached(i, j, image, h, v, &mut RadiusCache::default())
+    }
+
+    /// As [`Kernel::pair`], with the caller's [`RadiusCache`] (the same result for any cache
+    /// state; the force loops keep one per thread).
+    #[inline(always)]
+    pub fn pair_cached(
+        &self,
+        i: usize,
+        j: usize,
+        image: u8,
+        h: &mut ContactHistory,
+        v: &mut Violation,
+        cache: &mut RadiusCache,
+    ) -> Option<ContactForces> {
         let d = self.pos[i] - (self.pos[j] + self.shifts[image as usize]);
         let (ri, rj) = (self.radius[i], self.radius[j]);
         let rsum = ri + rj;
@@ -109,7 +124,7 @@ impl Kernel<'_> {
         let dist2 = d.length_squared();
         if dist2 >= reach * reach {
             // Quick reject without a square root; a pair that is out of range has no history.
-            if h.bonded || h.shear != [0.0; 3] {
+            if *h != ContactHistory::default() {
                 *h = ContactHistory::default();
             }
             return None;
@@ -143,7 +158,7 @@ impl Kernel<'_> {
             inertia_j: self.inertia[j],
             dt: self.dt,
         };
-        self.laws[li].compute(&c, h)
+        self.laws[li].compute_cached(&c, h, cache)
     }
 
     /// Contact of slot i with `wall` (static), or `None`. R* = Rᵢ, m* = mᵢ, armⱼ = 0, Iⱼ = ∞;
@@ -200,6 +215,7 @@ pub(crate) fn pairs_serial(
     elastic: &mut [f64],
 ) -> Violation {
     let mut v = Violation::default();
+    let mut cache = RadiusCache::default();
     force.fill(DVec3::ZERO);
     torque.fill(DVec3::ZERO);
     rolling.fill(DVec3::ZERO);
@@ -220,7 +236,7 @@ pub(crate) fn pairs_serial(
             .zip(&mut history[row])
         {
             let j = j as usize;
-            if let Some(c) = k.pair(i, j, img, h, &mut v) {
+            if let Some(c) = k.pair_cached(i, j, img, h, &mut v, &mut cache) {
                 fi += c.force;
                 ti += c.torque_i;
                 ri += c.rolling_i;
@@ -374,6 +390,7 @@ impl Block<'_> {
 
     fn serial(self, k: &Kernel, rows: usize) -> Violation {
         let mut v = Violation::default();
+        let mut cache = RadiusCache::default();
         let p0 = self.offsets[self.row0] as usize;
         for r in 0..rows {
             let i = self.row0 + r;
@@ -381,12 +398,13 @@ impl Block<'_> {
             let (mut fi, mut ti, mut ri, mut ei) = (DVec3::ZERO, DVec3::ZERO, DVec3::ZERO, 0.0);
             for p in s..e {
                 let o = &mut self.out[p - p0];
-                match k.pair(
+                match k.pair_cached(
                     i,
                     self.js[p] as usize,
                     self.image[p],
                     &mut self.history[p - p0],
                     &mut v,
+                    &mut cache,
                 ) {
                     Some(c) => {
                         fi += c.force;
@@ -469,5 +487,252 @@ pub(crate) fn clamp_rolling(
                 r
             };
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::cells::CellGrid;
+    use crate::domain::Domain;
+    use crate::materials::MaterialTable;
+    use crate::neighbours::{image_shifts, NO_SLOT};
+    use crate::particles::Particles;
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+    use tilth_contact::{Interaction, JkrVariant, Material, NormalModel, RollingModel};
+
+    const R: f64 = 0.004;
+
+    /// 24³ soil spheres (R = 4 mm) on a jittered cubic lattice of spacing 1.98 R (every face
+    /// neighbour overlaps by about 0.02 R), periodic in x and y, EDEM JKR γ = 75 J/m², random
+    /// velocities, spins and shear histories: a list of ≈ 41,000 pairs (the parallel pass
+    /// splits it into ≥ 8 blocks).
+    struct Pack {
+        p: Particles,
+        list: NeighbourList,
+        table: MaterialTable,
+        shifts: [DVec3; 27],
+        reach: Vec<f64>,
+    }
+
+    fn pack() -> Pack {
+        let soil = Material {
+            density: 1850.0,
+            poisson: 0.38,
+            shear_modulus: 1.0e6,
+        };
+        let jkr = Interaction {
+            restitution: 0.45,
+            static_friction: 0.5,
+            rolling_friction: 0.21,
+            normal: NormalModel::Jkr {
+                surface_energy: 75.0,
+                variant: JkrVariant::Edem,
+            },
+            cohesion: None,
+            rolling: RollingModel::Cdt,
+        };
+        let table = MaterialTable::new(&[soil], &[((0, 0), jkr)]).unwrap();
+        let m = 24;
+        let a = 1.98 * R;
+        let domain = Domain::new(
+            DVec3::ZERO,
+            DVec3::new(m as f64 * a, m as f64 * a, (m + 2) as f64 * a),
+            [true, true, false],
+        )
+        .unwrap();
+        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        let mut p = Particles::default();
+        let mut v3 = |s: f64| {
+            DVec3::new(
+                rng.gen_range(-s..s),
+                rng.gen_range(-s..s),
+                rng.gen_range(-s..s),
+            )
+        };
+        for k in 0..m {
+            for j in 0..m {
+                for i in 0..m {
+                    let x = DVec3::new(
+                        (i as f64 + 0.5) * a,
+                        (j as f64 + 0.5) * a,
+                        (k as f64 + 1.5) * a,
+                    );
+                    p.push(x + v3(0.01 * R), R, soil.density, 0, p.len() as u32);
+                }
+            }
+        }
+        for i in 0..p.len() {
+            p.vel[i] = v3(0.05);
+            p.omega[i] = v3(20.0);
+        }
+        let reach = vec![table.law(0, 0).range(0.5 * R)];
+        let extra = [reach[0] + 0.2 * R];
+        let mut cells = CellGrid::default();
+        cells
+            .configure(&domain, 2.0 * R + extra[0], p.len())
+            .unwrap();
+        cells.bin(&p.pos);
+        let mut list = NeighbourList::default();
+        list.build(&p, &vec![NO_SLOT; p.len()], &cells, &domain, &extra, 1);
+        for h in &mut list.history {
+            h.shear = v3(1e-6).to_array();
+        }
+        Pack {
+            p,
+            list,
+            table,
+            shifts: image_shifts(&domain),
+            reach,
+        }
+    }
+
+    struct Sums {
+        force: Vec<DVec3>,
+        torque: Vec<DVec3>,
+        rolling: Vec<DVec3>,
+        elastic: Vec<f64>,
+        history: Vec<ContactHistory>,
+    }
+
+    fn run(pk: &Pack, threads: usize) -> Sums {
+        let p = &pk.p;
+        let k = Kernel {
+            pos: &p.pos,
+            vel: &p.vel,
+            omega: &p.omega,
+            radius: &p.radius,
+            mass: &p.mass,
+            inertia: &p.inertia,
+            material: &p.material,
+            laws: pk.table.laws(),
+            reach: &pk.reach,
+            bond_needed: &[false],
+            nm: 1,
+            shifts: &pk.shifts,
+            dt: 1e-6,
+            overlap_limit: f64::INFINITY,
+        };
+        let n = p.len();
+        let mut list = pk.list.clone();
+        let (mut force, mut torque) = (vec![DVec3::NAN; n], vec![DVec3::NAN; n]);
+        let (mut rolling, mut elastic) = (vec![DVec3::NAN; n], vec![f64::NAN; n]);
+        if threads == 1 {
+            pairs_serial(
+                &k,
+                &mut list,
+                &mut force,
+                &mut torque,
+                &mut rolling,
+                &mut elastic,
+            );
+        } else {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            let mut out = Vec::new();
+            pool.install(|| {
+                let acc = Accumulators {
+                    force: &mut force,
+                    torque: &mut torque,
+                    rolling: &mut rolling,
+                    elastic: &mut elastic,
+                };
+                pairs_parallel(&k, &mut list, &mut out, acc)
+            });
+        }
+        Sums {
+            force,
+            torque,
+            rolling,
+            elastic,
+            history: list.history,
+        }
+    }
+
+    #[test]
+    fn pair_pass_is_bit_identical_for_any_thread_count_and_sums_every_pair() {
+        let pk = pack();
+        let n = pk.p.len();
+        // The parallel pass splits into blocks of ≤ 4096 pairs: make sure there are several.
+        assert!(
+            pk.list.pair_count() > 8 * 4096,
+            "{} pairs",
+            pk.list.pair_count()
+        );
+        let s1 = run(&pk, 1);
+        for t in [2, 3] {
+            let st = run(&pk, t);
+            let bits = |v: &[DVec3]| {
+                v.iter()
+                    .map(|x| x.to_array().map(f64::to_bits))
+                    .collect::<Vec<_>>()
+            };
+            assert_eq!(bits(&s1.force), bits(&st.force), "force, {t} threads");
+            assert_eq!(bits(&s1.torque), bits(&st.torque), "torque, {t} threads");
+            assert_eq!(bits(&s1.rolling), bits(&st.rolling), "rolling, {t} threads");
+            let e = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(e(&s1.elastic), e(&st.elastic), "elastic, {t} threads");
+            assert!(s1.history == st.history, "history, {t} threads");
+        }
+        // Reference: every listed pair evaluated on its own (fresh copy of its history) and
+        // added to both particles, in list order. Equal to round-off: no pair lost or doubled
+        // across blocks. Newton's third law: the forces sum to zero (no walls).
+        let p = &pk.p;
+        let k = Kernel {
+            pos: &p.pos,
+            vel: &p.vel,
+            omega: &p.omega,
+            radius: &p.radius,
+            mass: &p.mass,
+            inertia: &p.inertia,
+            material: &p.material,
+            laws: pk.table.laws(),
+            reach: &pk.reach,
+            bond_needed: &[false],
+            nm: 1,
+            shifts: &pk.shifts,
+            dt: 1e-6,
+            overlap_limit: f64::INFINITY,
+        };
+        let (mut f, mut t) = (vec![DVec3::ZERO; n], vec![DVec3::ZERO; n]);
+        let mut scale = vec![0.0; n];
+        let mut v = Violation::default();
+        let mut contacts = 0;
+        for (idx, (i, j, img)) in pk.list.pairs().enumerate() {
+            let mut h = pk.list.history[idx];
+            if let Some(c) = k.pair(i, j, img, &mut h, &mut v) {
+                contacts += 1;
+                f[i] += c.force;
+                f[j] -= c.force;
+                t[i] += c.torque_i;
+                t[j] += c.torque_j;
+                scale[i] += c.force.length();
+                scale[j] += c.force.length();
+            }
+        }
+        assert!(contacts > 30_000, "{contacts} contacts");
+        let mut worst: f64 = 0.0;
+        for i in 0..n {
+            let e = (s1.force[i] - f[i])
+                .length()
+                .max((s1.torque[i] - t[i]).length() / R);
+            worst = worst.max(e / scale[i]);
+        }
+        assert!(
+            worst < 1e-13,
+            "sums differ from the pairwise reference by {worst:.2e}"
+        );
+        let total: DVec3 = s1.force.iter().sum();
+        let magnitude: f64 = scale.iter().sum();
+        assert!(total.length() < 1e-13 * magnitude, "Σ F = {total}");
+        println!(
+            "{n} particles, {} pairs, {contacts} contacts: 1/2/3 threads bit-identical; \
+             vs pairwise sums {worst:.1e}; |ΣF|/Σ|F| = {:.1e}",
+            pk.list.pair_count(),
+            total.length() / magnitude
+        );
     }
 }

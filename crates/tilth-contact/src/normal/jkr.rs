@@ -6,7 +6,14 @@
 //! with a the contact radius (m), γ the surface energy (J/m²). The attraction reaches out to the
 //! separation δc (`critical_separation`), where a = a_c = [(9πγR*²/(2E*))(3/4 − 1/√2)]^{1/3}.
 //! Every length scale is a power of R*: a_c ∝ R*^{2/3}, δc ∝ R*^{1/3}, so the constants are
-//! precomputed once per material pair and only a cube root remains per contact.
+//! precomputed once per material pair and only a cube root remains per contact (the engine
+//! memoises it per R*, [`crate::RadiusCache`]).
+//!
+//! Solver cost: the root a(δ) is found by Newton's method on a quartic. In a time-stepping
+//! simulation δ changes little from one step to the next, so the law warm-starts from the
+//! previous step's √a kept in [`crate::ContactHistory::sqrt_a`] ([`largest_quartic_root_from`],
+//! which proves that it still converges monotonically to the same largest root, or falls back
+//! to the safe start); a fresh contact starts from p^{1/3} + |q|^{1/4}.
 //!
 //! Branches: with s = a (πγR*²/E*)^{-1/3}, δ(a) has its minimum at s³ = 0.25, and a_c
 //! (s³ ≈ 0.193) lies left of it, on the unstable branch. The law always uses the stable
@@ -93,10 +100,36 @@ impl Jkr {
         newton_from(p, q, self.p_cbrt_coeff * r_cbrt + q.abs().sqrt().sqrt())
     }
 
-    /// δc (m) given `r_cbrt` = R*^{1/3}.
+    /// As [`Jkr::sqrt_contact_radius`], warm-started from `warm` (m^{1/2}), typically the root of
+    /// the previous step; `r_cbrt` = R*^{1/3} serves the safe start when the warm start is unusable
+    /// (see [`largest_quartic_root_from`]). The root is the same largest root, to machine
+    /// precision, whatever `warm` is (0 or NaN mean "no warm start").
+    #[inline]
+    pub fn sqrt_contact_radius_from(&self, delta: f64, r_star: f64, warm: f64, r_cbrt: f64) -> f64 {
+        let p = r_star * self.sqrt_4pi_gamma_over_e;
+        let q = delta * r_star;
+        warm_newton(p, q, warm).unwrap_or_else(|| {
+            newton_from(p, q, self.p_cbrt_coeff * r_cbrt + q.abs().sqrt().sqrt())
+        })
+    }
+
+    /// δc (m) given `r_cbrt` = R*^{1/3} (the same value as [`Jkr::critical_separation`]).
     #[inline]
     pub(crate) fn critical_separation_with(&self, r_cbrt: f64) -> f64 {
         self.dc_coeff * r_cbrt
+    }
+
+    /// U(a) = W(a) − W(a_c) (J) given x = √a (m^{1/2}), R* (m), 1/R* (1/m) and
+    /// `r_cbrt` = R*^{1/3}: the same terms as [`Jkr::work`] without a square root, and
+    /// W(a_c) = work_c_coeff · R*·R*^{1/3}.
+    #[inline]
+    pub(crate) fn energy_from_sqrt(&self, x: f64, r_star: f64, inv_r: f64, r_cbrt: f64) -> f64 {
+        let a = x * x;
+        let a2 = a * a;
+        (8.0 / 15.0) * self.e_star * a2 * a2 * a * inv_r * inv_r
+            - (2.0 / 3.0) * self.adhesion_coeff * a2 * a * x * inv_r
+            + 2.0 * std::f64::consts::PI * self.surface_energy * a2
+            - self.work_c_coeff * r_star * r_cbrt
     }
 
     /// U(a) = W(a) − W(a_c) (J) given `r_cbrt` = R*^{1/3}.
@@ -117,6 +150,18 @@ impl Jkr {
     #[inline]
     pub fn repulsive_force(&self, a: f64, r_star: f64) -> f64 {
         (4.0 / 3.0) * self.e_star * a * a * a / r_star
+    }
+
+    /// As [`Jkr::repulsive_force`] given 1/R* (1/m).
+    #[inline]
+    pub(crate) fn repulsive_force_inv(&self, a: f64, inv_r: f64) -> f64 {
+        (4.0 / 3.0) * self.e_star * a * a * a * inv_r
+    }
+
+    /// As [`Jkr::adhesion`] given x = √a (m^{1/2}).
+    #[inline]
+    pub(crate) fn adhesion_from_sqrt(&self, a: f64, x: f64) -> f64 {
+        self.adhesion_coeff * a * x
     }
 
     /// Adhesive part 4√(πγE*) a^{3/2} (N), ≥ 0.
@@ -193,4 +238,49 @@ fn newton_from(p: f64, q: f64, x0: f64) -> f64 {
     }
     debug_assert!(false, "JKR root solver did not converge: p = {p}, q = {q}");
     x
+}
+
+/// The largest real root of x⁴ − p x − q = 0 (as [`largest_quartic_root`]), Newton-iterated
+/// from a warm start `warm` (e.g. the previous step's root), falling back to the safe start
+/// p^{1/3} + |q|^{1/4} when the warm start is unusable. Same root, to machine precision.
+#[inline]
+pub fn largest_quartic_root_from(p: f64, q: f64, warm: f64) -> f64 {
+    warm_newton(p, q, warm).unwrap_or_else(|| largest_quartic_root(p, q))
+}
+
+/// Newton's method for f(x) = x⁴ − p x − q from a warm start x_w, or `None` when x_w is not
+/// usable (then the caller starts from the safe p^{1/3} + |q|^{1/4}). f is convex (f'' = 12x²).
+///
+/// - f′(x_w) ≤ 0 (this includes x_w = 0 with p > 0 and x_w < 0): x_w may lie left of the
+///   minimum of f, where Newton could go to the smaller root → `None`. So do a NaN or infinite
+///   x_w and one so large that x_w⁴ overflows.
+/// - f′(x_w) > 0 and f(x_w) ≥ 0: f′ is increasing, so f is strictly increasing on [x_w, ∞) and
+///   no root lies right of x_w: x_w ≥ x_r, the largest root, with f increasing between them.
+///   This is the situation of [`largest_quartic_root`]: the iterates decrease monotonically to x_r.
+/// - f′(x_w) > 0 and f(x_w) < 0: the largest root lies right of x_w. One Newton step
+///   x₁ = x_w − f/f′ > x_w lands at or right of it, since by convexity
+///   f(x₁) ≥ f(x_w) + f′(x_w)(x₁ − x_w) = 0, and f′(x₁) > f′(x_w) > 0; from x₁ on, as above.
+///   A step longer than x_w (x₁ > 2x_w: x_w was far below the root or near the minimum of f)
+///   → `None`: the safe start is then the better bet.
+///
+/// Termination is that of [`largest_quartic_root`]: stop at the first step that is not positive
+/// and smaller than the previous one (rounding then dominates).
+#[inline]
+fn warm_newton(p: f64, q: f64, warm: f64) -> Option<f64> {
+    let x = warm;
+    let x3 = x * x * x;
+    let df = 4.0 * x3 - p;
+    let f = x3 * x - p * x - q;
+    // Rejects NaN, ±∞ and overflow too (the comparisons are false for NaN).
+    if !(df > 0.0 && df.is_finite() && f.is_finite()) {
+        return None;
+    }
+    if f >= 0.0 {
+        return Some(newton_from(p, q, x));
+    }
+    let step = f / df;
+    if -step > x {
+        return None;
+    }
+    Some(newton_from(p, q, x - step))
 }
