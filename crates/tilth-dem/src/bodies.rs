@@ -505,7 +505,7 @@ pub(crate) fn body_forces(
             }
         }
         if o.violation > 0.0 {
-            v.record(o.violation, i, None);
+            v.record_body(o.violation, i, c.body as usize, c.part as usize);
         }
     }
     v

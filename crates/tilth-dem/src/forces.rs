@@ -45,6 +45,8 @@ pub(crate) struct Violation {
     pub slot: usize,
     /// Wall index when against a wall.
     pub wall: Option<usize>,
+    /// (body, part) when against a moving body.
+    pub body: Option<(usize, usize)>,
 }
 
 impl Violation {
@@ -52,14 +54,34 @@ impl Violation {
     pub(crate) fn record(&mut self, ratio: f64, slot: usize, wall: Option<usize>) {
         // Max with a deterministic tie-break (lower slot), so any reduction order agrees.
         if ratio > self.ratio || (ratio == self.ratio && ratio > 0.0 && slot < self.slot) {
-            *self = Violation { ratio, slot, wall };
+            *self = Violation {
+                ratio,
+                slot,
+                wall,
+                body: None,
+            };
+        }
+    }
+
+    /// As [`Violation::record`], against part `part` of body `body`.
+    pub(crate) fn record_body(&mut self, ratio: f64, slot: usize, body: usize, part: usize) {
+        if ratio > self.ratio || (ratio == self.ratio && ratio > 0.0 && slot < self.slot) {
+            *self = Violation {
+                ratio,
+                slot,
+                wall: None,
+                body: Some((body, part)),
+            };
         }
     }
 
     fn merge(a: Violation, b: Violation) -> Violation {
         let mut m = a;
         if b.ratio > 0.0 {
-            m.record(b.ratio, b.slot, b.wall);
+            match b.body {
+                Some((body, part)) => m.record_body(b.ratio, b.slot, body, part),
+                None => m.record(b.ratio, b.slot, b.wall),
+            }
         }
         m
     }

@@ -833,9 +833,13 @@ impl World {
     }
 
     fn overlap_diagnosis(&self, v: Violation) -> Diagnosis {
-        let with = match v.wall {
-            Some(w) => format!(" with wall '{}'", self.walls[w].name),
-            None => String::new(),
+        let with = match (v.wall, v.body) {
+            (Some(w), _) => format!(" with wall '{}'", self.walls[w].name),
+            (None, Some((b, q))) => format!(
+                " with body '{}' part '{}'",
+                self.bodies[b].name, self.bodies[b].parts[q].name
+            ),
+            (None, None) => " between particles".to_string(),
         };
         self.diagnosis(
             Some(self.particles.id[v.slot]),

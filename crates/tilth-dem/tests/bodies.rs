@@ -289,3 +289,20 @@ fn per_triangle_forces_add_up_to_the_part_force() {
         .count();
     assert!((1..=3).contains(&loaded), "{loaded} triangles loaded");
 }
+
+#[test]
+fn an_overlap_with_a_tool_is_diagnosed_naming_body_and_part() {
+    let mut w = floor_world(hertz(0.3, 0.5, 0.0), Some(0.005), DVec3::ZERO);
+    // centre 0.4 R above the plate: overlap 0.6 R, beyond the default limit 0.3 R
+    w.add_particle(DVec3::new(0.01, 0.01, 0.4 * R), R, 0)
+        .unwrap();
+    let dt = 0.1 * w.time_step(1.0).unwrap().dt;
+    let d = w.step(dt).unwrap_err();
+    assert_eq!(d.particle_id, Some(0));
+    assert!(
+        d.cause.contains("with body 'floor' part 'floor'"),
+        "{}",
+        d.cause
+    );
+    assert!(d.cause.contains("0.600"), "{}", d.cause);
+}
