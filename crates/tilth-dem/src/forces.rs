@@ -618,9 +618,10 @@ mod tests {
         history: Vec<ContactHistory>,
     }
 
-    fn run(pk: &Pack, threads: usize) -> Sums {
+    /// The kernel over a test pack (one material, no bonds, no overlap limit).
+    fn kernel(pk: &Pack) -> Kernel<'_> {
         let p = &pk.p;
-        let k = Kernel {
+        Kernel {
             pos: &p.pos,
             vel: &p.vel,
             omega: &p.omega,
@@ -635,7 +636,12 @@ mod tests {
             shifts: &pk.shifts,
             dt: 1e-6,
             overlap_limit: f64::INFINITY,
-        };
+        }
+    }
+
+    fn run(pk: &Pack, threads: usize) -> Sums {
+        let p = &pk.p;
+        let k = kernel(pk);
         let n = p.len();
         let mut list = pk.list.clone();
         let (mut force, mut torque) = (vec![DVec3::NAN; n], vec![DVec3::NAN; n]);
@@ -702,23 +708,7 @@ mod tests {
         // Reference: every listed pair evaluated on its own (fresh copy of its history) and
         // added to both particles, in list order. Equal to round-off: no pair lost or doubled
         // across blocks. Newton's third law: the forces sum to zero (no walls).
-        let p = &pk.p;
-        let k = Kernel {
-            pos: &p.pos,
-            vel: &p.vel,
-            omega: &p.omega,
-            radius: &p.radius,
-            mass: &p.mass,
-            inertia: &p.inertia,
-            material: &p.material,
-            laws: pk.table.laws(),
-            reach: &pk.reach,
-            bond_needed: &[false],
-            nm: 1,
-            shifts: &pk.shifts,
-            dt: 1e-6,
-            overlap_limit: f64::INFINITY,
-        };
+        let k = kernel(&pk);
         let (mut f, mut t) = (vec![DVec3::ZERO; n], vec![DVec3::ZERO; n]);
         let mut scale = vec![0.0; n];
         let mut v = Violation::default();
