@@ -434,7 +434,7 @@ pub fn run(s: &Scenario, opts: &RunOptions, obs: &mut dyn Observer) -> Result<Su
             dir.display()
         ))
     })?;
-    let started = Instant::now();
+    let mut started = Instant::now();
     let (mut world, mut state, mut series, mut frames);
     if opts.resume {
         let path = dir.join("checkpoint.json");
@@ -481,6 +481,12 @@ pub fn run(s: &Scenario, opts: &RunOptions, obs: &mut dyn Observer) -> Result<Su
     let text = toml::to_string(s).map_err(|e| RunError::Invalid(e.to_string()))?;
     output::write_atomic_bytes(&dir.join("scenario.toml"), text.as_bytes())?;
     world = fresh_world(s, dir, obs)?;
+    // wall time and particle-steps/s measure the simulation, not the making of the bed
+    obs.message(&format!(
+        "set-up (bed, tools) took {:.1} s",
+        started.elapsed().as_secs_f64()
+    ));
+    started = Instant::now();
     let p = plan(s, &mut world)?;
     obs.message(&format!(
         "time step {:.4e} s = {:.3} × Rayleigh step {:.4e} s",
