@@ -493,14 +493,14 @@ impl World {
             self.compute_forces(dt, self.time)?;
             self.stale_forces = false;
         }
-        self.kick_predict(0.5 * dt);
+        self.kick(0.5 * dt, true);
         let moved2 = self.drift(dt)?;
         let half_skin = 0.5 * self.skin;
         if self.stale_list || moved2 > half_skin * half_skin {
             self.rebuild()?;
         }
         self.compute_forces(dt, self.time + dt)?;
-        self.kick(0.5 * dt);
+        self.kick(0.5 * dt, false);
         crate::bodies::integrate_work(&mut self.bodies, dt);
         self.time += dt;
         self.steps += 1;
@@ -519,7 +519,9 @@ impl World {
         self.parallel() && self.particles.len() >= 200_000
     }
 
-    fn kick(&mut self, half_dt: f64) {
+    /// Half kick v += ½a·dt, ω += ½α·dt; with `predict`, also the full-step velocity
+    /// prediction the force laws use for damping and friction.
+    fn kick(&mut self, half_dt: f64, predict: bool) {
         let par = self.parallel_stream();
         let p = &mut self.particles;
         let k = KickIn {
@@ -530,21 +532,11 @@ impl World {
             gravity: self.config.gravity,
             half_dt,
         };
-        integrate::kick(&k, &mut p.vel, &mut p.omega, par);
-    }
-
-    fn kick_predict(&mut self, half_dt: f64) {
-        let par = self.parallel_stream();
-        let p = &mut self.particles;
-        let k = KickIn {
-            force: &p.force,
-            torque: &p.torque,
-            inv_mass: &p.inv_mass,
-            inv_inertia: &p.inv_inertia,
-            gravity: self.config.gravity,
-            half_dt,
-        };
-        integrate::kick_predict(&k, &mut p.vel, &mut p.omega, &mut p.vel_pred, par);
+        if predict {
+            integrate::kick_predict(&k, &mut p.vel, &mut p.omega, &mut p.vel_pred, par);
+        } else {
+            integrate::kick(&k, &mut p.vel, &mut p.omega, par);
+        }
     }
 
     fn drift(&mut self, dt: f64) -> Result<f64, Diagnosis> {
