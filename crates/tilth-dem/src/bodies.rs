@@ -170,6 +170,16 @@ struct Candidate {
     history: [ContactHistory; MAX_PATCHES],
 }
 
+/// A body's state at the time of a force evaluation, computed once per step, not per contact.
+#[derive(Clone, Copy, Debug)]
+struct BodyFrame {
+    pose: Pose,
+    /// Reference point for torques (m).
+    reference: DVec3,
+    /// Angular velocity (rad/s).
+    omega: DVec3,
+}
+
 /// What one candidate contributed in the last force evaluation.
 #[derive(Clone, Copy, Debug, Default)]
 struct CandidateOut {
@@ -227,6 +237,10 @@ pub(crate) struct BodyContacts {
     pub needs_build: bool,
     /// Work per part of a restored checkpoint, applied as the bodies are added again.
     saved_work: Vec<Vec<f64>>,
+    /// Per-body frames of the current evaluation and the serial path's contact scratch
+    /// (reused: no allocation in the step loop).
+    frames: Vec<BodyFrame>,
+    scratch: Vec<MeshContact>,
 }
 
 fn key(id: u32, body: u16, part: u16) -> u64 {
@@ -351,19 +365,19 @@ impl BodyContacts {
 fn candidate_forces(
     k: &Kernel,
     body: &Body,
-    pose: &Pose,
+    frame: &BodyFrame,
     t: f64,
     c: &mut Candidate,
     scratch: &mut Vec<MeshContact>,
 ) -> CandidateOut {
+    let pose = &frame.pose;
     let i = c.slot as usize;
     let part = &body.parts[c.part as usize];
     let r = k.radius[i];
     let x_body = pose.inverse_transform_point(k.pos[i]);
     part.mesh.sphere_contacts(x_body, r, 0.0, scratch);
     let law = &k.laws[k.material[i] as usize * k.nm + part.material as usize];
-    let reference = pose.transform_point(DVec3::ZERO);
-    let omega_b = body.angular_velocity(t);
+    let (reference, omega_b) = (frame.reference, frame.omega);
     let wi = k.omega[i];
     let mut out = CandidateOut::default();
     let mut new_patch = [0u32; MAX_PATCHES];
@@ -443,28 +457,35 @@ pub(crate) fn body_forces(
     mut v: Violation,
     parallel: bool,
 ) -> Violation {
-    let poses: Vec<Pose> = bodies.iter().map(|b| b.pose_at(t)).collect();
-    let bodies_ro: &[Body] = bodies;
+    let BodyContacts {
+        cand,
+        out,
+        frames,
+        scratch,
+        ..
+    } = bc;
+    frames.clear();
+    frames.extend(bodies.iter().map(|b| {
+        let pose = b.pose_at(t);
+        BodyFrame {
+            pose,
+            reference: pose.transform_point(DVec3::ZERO),
+            omega: b.angular_velocity(t),
+        }
+    }));
+    let (bodies_ro, frames): (&[Body], &[BodyFrame]) = (bodies, frames);
     let eval = |(c, o): (&mut Candidate, &mut CandidateOut), scratch: &mut Vec<MeshContact>| {
-        *o = candidate_forces(
-            k,
-            &bodies_ro[c.body as usize],
-            &poses[c.body as usize],
-            t,
-            c,
-            scratch,
-        );
+        let b = c.body as usize;
+        *o = candidate_forces(k, &bodies_ro[b], &frames[b], t, c, scratch);
     };
-    let BodyContacts { cand, out, .. } = bc;
     if parallel {
         cand.par_iter_mut()
             .zip(out.par_iter_mut())
             .with_min_len(256)
             .for_each_init(|| Vec::with_capacity(8), |s, pair| eval(pair, s));
     } else {
-        let mut s = Vec::with_capacity(8);
         for pair in cand.iter_mut().zip(out.iter_mut()) {
-            eval(pair, &mut s);
+            eval(pair, scratch);
         }
     }
     for b in bodies.iter_mut() {
