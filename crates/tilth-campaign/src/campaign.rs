@@ -7,8 +7,10 @@
 //! at the first stage that is not complete, so it can be killed at any moment and called again:
 //! finished runs are never re-run, and the result is the same as an uninterrupted campaign's.
 //!
-//! Layout: `campaign.toml` (copy), `base_scenario.toml` (copy), `runs/<stage>-NNN/`
-//! (`scenario.toml`, `summary.json`, `log.txt`, `status.json`), `state.json`,
+//! Layout: `campaign.toml` (copy), `base_scenario.toml` (copy), `campaign.lock` (while a
+//! command works on it, [`Campaign::lock`]), `runs/<stage>-NNN/` (`scenario.toml`,
+//! `summary.json`, `log.txt`, `status.json`, the simulator's `checkpoint.json`, `run.lock`
+//! while it executes), `state.json`,
 //! `screening.json` and `rsm.json` (tilth-doe analyses), `result.json`, `report.md`,
 //! `report.html`, `report/*.png`.
 
@@ -267,6 +269,33 @@ impl Campaign {
                 )
             })?;
         }
+        // Files the scenario names are opened by the simulator inside the run directory
+        // (`runs/NAME/` is its working directory), where a relative path does not lead to them.
+        let mut files: Vec<(String, String)> = Vec::new();
+        if let Some(f) = base
+            .get("bed")
+            .and_then(|b| b.get("file"))
+            .and_then(toml::Value::as_str)
+        {
+            files.push(("bed.file".into(), f.to_string()));
+        }
+        if let Some(tools) = base.get("tools").and_then(toml::Value::as_array) {
+            for (i, t) in tools.iter().enumerate() {
+                if let Some(f) = t.get("file").and_then(toml::Value::as_str) {
+                    files.push((format!("tools[{i}].file"), f.to_string()));
+                }
+            }
+        }
+        for (field, f) in files {
+            if Path::new(&f).is_relative() {
+                return Err(CampaignError::invalid(
+                    format!("base_scenario {field}"),
+                    &f,
+                    "an absolute path: each run executes in its own directory runs/NAME/, where a \
+                     relative path would not be found",
+                ));
+            }
+        }
         if !cfg.seeds.seed_path.is_empty() {
             let mut copy = base.clone();
             patch::set_integer(&mut copy, &cfg.seeds.seed_path, 0).map_err(|e| {
@@ -278,6 +307,27 @@ impl Campaign {
             })?;
         }
         Ok(base)
+    }
+
+    /// Take the campaign directory's lock (`campaign.lock`, see [`crate::lock`]) for `command`
+    /// (words, e.g. `tilth calibrate run`): held by the commands that advance the campaign, so
+    /// that two of them never work on one directory at once. Released when dropped.
+    pub fn lock(&self, command: &str) -> Result<crate::lock::Lock> {
+        crate::lock::acquire(
+            &self.dir.join(crate::lock::CAMPAIGN_LOCK),
+            &format!(
+                "campaign directory {}",
+                std::path::absolute(&self.dir)
+                    .unwrap_or_else(|_| self.dir.clone())
+                    .display()
+            ),
+            command,
+        )
+    }
+
+    /// Who holds the campaign lock now (for `status`), if anyone.
+    pub fn lock_holder(&self) -> Option<crate::lock::Holder> {
+        crate::lock::holder(&self.dir.join(crate::lock::CAMPAIGN_LOCK))
     }
 
     /// The run directory of `name`.
@@ -396,7 +446,12 @@ impl Campaign {
     /// Bring a stage to completion as far as the executor and the budget allow.
     fn complete(&self, plan: &StagePlan, ctx: &mut Ctx<'_>) -> Result<Step<Vec<f64>>> {
         ctx.plans.push(plan.clone());
-        self.prepare(plan)?;
+        // Only a call that may write prepares the scenarios: `known_plans` (used by `status`
+        // and by `run-one`, which writes its own run's scenario under its lock) leaves the
+        // run directories alone, so that concurrent array tasks never touch each other's.
+        if ctx.write {
+            self.prepare(plan)?;
+        }
         let mut states = self.states(plan);
         let todo: Vec<Job> = plan
             .runs
@@ -413,8 +468,37 @@ impl Campaign {
             })
             .collect();
         let mut submitted = None;
+        // Runs that another process is executing now (their run.lock is held): left to it.
+        let mut busy: Vec<String> = Vec::new();
         if !todo.is_empty() {
             if let Some(ex) = ctx.exec.as_deref_mut() {
+                let mut todo = todo;
+                // Executed here: hold each run's lock while it executes, and leave alone the
+                // runs another process holds (or finished since the states were read).
+                let mut locks = Vec::new();
+                if ex.runs_here() {
+                    let mut mine = Vec::new();
+                    for job in todo {
+                        if ctx.budget.is_some_and(|b| mine.len() >= b) {
+                            break;
+                        }
+                        match rundir::lock(&job.dir, "tilth calibrate run") {
+                            Ok(l) => {
+                                let st = rundir::run_state(&job.dir, &self.cfg.response);
+                                let wanted = matches!(st, RunState::Pending)
+                                    || (ctx.opts.retry_failed
+                                        && matches!(st, RunState::Failed { .. }));
+                                if wanted {
+                                    locks.push(l);
+                                    mine.push(job);
+                                }
+                            }
+                            Err(CampaignError::Locked { .. }) => busy.push(job.name.clone()),
+                            Err(e) => return Err(e),
+                        }
+                    }
+                    todo = mine;
+                }
                 let take = ctx.budget.map_or(todo.len(), |b| b.min(todo.len()));
                 if take > 0 {
                     if let Some(b) = ctx.budget.as_mut() {
@@ -423,8 +507,9 @@ impl Campaign {
                     if let Dispatch::Submitted(msg) = ex.execute(&plan.name, &todo[..take])? {
                         submitted = Some(msg);
                     }
-                    states = self.states(plan);
                 }
+                drop(locks);
+                states = self.states(plan);
             }
         }
         ctx.record.stages.push(Self::record_stage(plan, &states));
@@ -463,7 +548,21 @@ impl Campaign {
             }));
         }
         if !pending.is_empty() {
-            let message = if ctx.exec.is_none() {
+            let running_elsewhere: Vec<&String> =
+                busy.iter().filter(|b| pending.contains(b)).collect();
+            let message = if !running_elsewhere.is_empty() {
+                format!(
+                    "{} runs of stage `{}` are being executed by another process (their run.lock \
+                     is held: {}); run this command again when they have finished",
+                    running_elsewhere.len(),
+                    plan.name,
+                    running_elsewhere
+                        .iter()
+                        .map(|s| s.as_str())
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                )
+            } else if ctx.exec.is_none() {
                 format!(
                     "{} runs of stage `{}` are not done yet",
                     pending.len(),
@@ -936,7 +1035,7 @@ impl Campaign {
     }
 
     /// The plans of every stage that can be derived now (screening always; later stages once
-    /// the stages before them are complete). Executes nothing and writes only run scenarios.
+    /// the stages before them are complete). Executes and writes nothing.
     pub fn known_plans(&self) -> Result<Vec<StagePlan>> {
         let mut ctx = Ctx::new(
             None,
@@ -956,7 +1055,10 @@ impl Campaign {
     }
 
     /// Execute one run now with `exec` (a retry of a failed run, or a Slurm array task). A run
-    /// that is already done is left alone unless `force`.
+    /// that is already done is left alone unless `force`; `force` also discards the run's
+    /// checkpoint, so that it starts afresh (otherwise an unfinished attempt is resumed). The
+    /// run's lock (`run.lock`) is held meanwhile: the same run in another process is refused
+    /// with [`CampaignError::Locked`], other runs of the campaign may execute at the same time.
     pub fn run_one(
         &self,
         stage: &str,
@@ -966,11 +1068,22 @@ impl Campaign {
     ) -> Result<RunState> {
         let (plan, run) = self.find_run(stage, index)?;
         let dir = self.run_dir(&run.name);
+        let _lock = if exec.runs_here() {
+            Some(rundir::lock(
+                &dir,
+                &format!("tilth calibrate run-one --stage {stage} --index {index}"),
+            )?)
+        } else {
+            None
+        };
         let text = self.scenario_text(&plan.name, &run, plan.runs.len())?;
         rundir::write_scenario(&dir, &text)?;
         let state = rundir::run_state(&dir, &self.cfg.response);
         if matches!(state, RunState::Done(_)) && !force {
             return Ok(state);
+        }
+        if force {
+            rundir::clear_checkpoint(&dir)?;
         }
         exec.execute(
             stage,

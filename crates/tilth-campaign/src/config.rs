@@ -239,15 +239,21 @@ pub struct ExecutorSpec {
     #[serde(default = "default_kind")]
     pub kind: String,
     /// The simulator command of one run; `{exe}` is the running tilth, `{dir}` the run
-    /// directory, `{threads}` the threads per run. Default
-    /// `["{exe}", "run", "{dir}/scenario.toml", "--out", "{dir}"]`.
+    /// directory, `{threads}` the threads per run, and `{resume}` becomes `--resume` when the run
+    /// directory holds `checkpoint.json` of an earlier attempt that did not finish (a word that
+    /// is exactly `{resume}` is dropped otherwise; a command without `{resume}` always starts
+    /// runs afresh). Default
+    /// `["{exe}", "run", "{dir}/scenario.toml", "--out", "{dir}", "--threads", "{threads}",
+    /// "{resume}"]`.
     #[serde(default = "default_command")]
     pub command: Vec<String>,
     /// local: runs at a time (1..=1024).
     #[serde(default)]
     pub parallel: Option<usize>,
     /// Threads of each run (1..=1024); passed as `{threads}`, `TILTH_THREADS` and
-    /// `RAYON_NUM_THREADS`. For slurm this is `--cpus-per-task`.
+    /// `RAYON_NUM_THREADS`. For slurm this is `--cpus-per-task` (default 1). For local the
+    /// default shares this machine's cores among the runs at a time, so that it is not
+    /// oversubscribed: ⌊cores / parallel⌋, at least 1.
     #[serde(default)]
     pub threads_per_run: Option<usize>,
     /// slurm: partition (`--partition`), empty for the cluster default.
@@ -278,6 +284,7 @@ pub fn default_command() -> Vec<String> {
         "{dir}",
         "--threads",
         "{threads}",
+        "{resume}",
     ]
     .map(String::from)
     .to_vec()
@@ -303,10 +310,24 @@ impl ExecutorSpec {
     pub fn parallel(&self) -> usize {
         self.parallel.unwrap_or(1)
     }
-    /// Threads per run (default 1).
+    /// Threads per run: `threads_per_run`, else 1 for slurm and
+    /// [`default_local_threads`]`(cores, parallel)` for local.
     pub fn threads(&self) -> usize {
-        self.threads_per_run.unwrap_or(1)
+        match self.threads_per_run {
+            Some(t) => t,
+            None if self.kind == "local" => default_local_threads(
+                std::thread::available_parallelism().map_or(1, |n| n.get()),
+                self.parallel(),
+            ),
+            None => 1,
+        }
     }
+}
+
+/// Threads of each of `parallel` runs at a time on a machine with `cores` cores, so that the
+/// runs together use the machine without oversubscribing it: ⌊cores / parallel⌋, at least 1.
+pub fn default_local_threads(cores: usize, parallel: usize) -> usize {
+    (cores / parallel.max(1)).max(1)
 }
 
 /// What one run costs, for `plan`'s estimate. Missing numbers are taken from the base
@@ -646,6 +667,12 @@ high = 0.41
         assert_eq!(c.response_surface.center_points, 5);
         assert_eq!(c.executor.kind, "local");
         assert_eq!(c.executor.command, default_command());
+        // Local runs share the cores: 16 cores, 3 at a time → 5 threads each; never 0.
+        assert_eq!(default_local_threads(16, 3), 5);
+        assert_eq!(default_local_threads(2, 4), 1);
+        assert_eq!(default_local_threads(8, 1), 8);
+        let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+        assert_eq!(c.executor.threads(), cores);
     }
 
     /// Each bad file must fail with a message naming the field (and the value where there is one).

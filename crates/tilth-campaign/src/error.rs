@@ -59,6 +59,19 @@ pub enum CampaignError {
     /// The campaign directory belongs to another campaign file.
     #[error("{0}")]
     Conflict(String),
+    /// Another live process holds the lock of the campaign directory or of a run directory.
+    #[error(
+        "{what} is in use: the lock file {path} is held by {holder}; wait for it to finish, \
+         or remove the lock file if that process is gone"
+    )]
+    Locked {
+        /// The lock file.
+        path: PathBuf,
+        /// What is locked, e.g. `campaign directory /x/c`.
+        what: String,
+        /// Who holds it, in words (command, pid, host, start time).
+        holder: String,
+    },
 }
 
 impl CampaignError {

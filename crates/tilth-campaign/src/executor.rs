@@ -1,6 +1,10 @@
 //! Executors of runs. The campaign prepares run directories (each with `scenario.toml`); an
 //! executor makes the simulator produce `summary.json` and `log.txt` in them:
-//! - [`LocalExecutor`]: child processes on this machine, `parallel` at a time;
+//! - [`LocalExecutor`]: child processes on this machine, `parallel` at a time. A run directory
+//!   that holds `checkpoint.json` of an earlier attempt that did not finish (killed with the
+//!   campaign, by the scheduler's time limit, by a signal) is *resumed*: `{resume}` in the
+//!   command becomes `--resume` (`tilth run … --resume` continues bit-identically from the
+//!   checkpoint), and the log is appended to, not replaced;
 //! - [`SlurmExecutor`]: a job-array script whose task *i* runs
 //!   `tilth calibrate run-one DIR --stage STAGE --index i`, submitted with `sbatch`
 //!   (or only written, for `--print`); results are gathered afterwards. The job id is kept in
@@ -38,23 +42,49 @@ pub enum Dispatch {
 pub trait Executor {
     /// Execute `jobs` of stage `stage`.
     fn execute(&mut self, stage: &str, jobs: &[Job]) -> Result<Dispatch>;
+
+    /// Whether the runs execute in this process's lifetime (true), so that the campaign holds
+    /// each run's lock (`run.lock`) while they execute; false for a scheduler, whose array
+    /// tasks take the locks themselves (`run-one`).
+    fn runs_here(&self) -> bool {
+        true
+    }
 }
 
-/// Substitute `{exe}`, `{dir}` and `{threads}` in a command template.
-pub fn expand_command(template: &[String], exe: &Path, dir: &Path, threads: usize) -> Vec<String> {
+/// Substitute `{exe}`, `{dir}`, `{threads}` and `{resume}` in a command template. An argument
+/// that is exactly `{resume}` becomes `--resume` when `resume` is set and is dropped otherwise;
+/// inside a longer argument (a shell command line) `{resume}` becomes `--resume` or nothing.
+pub fn expand_command(
+    template: &[String],
+    exe: &Path,
+    dir: &Path,
+    threads: usize,
+    resume: bool,
+) -> Vec<String> {
+    let flag = if resume { "--resume" } else { "" };
     template
         .iter()
+        .filter(|a| resume || a.as_str() != "{resume}")
         .map(|a| {
             a.replace("{exe}", &exe.to_string_lossy())
                 .replace("{dir}", &dir.to_string_lossy())
                 .replace("{threads}", &threads.to_string())
+                .replace("{resume}", flag)
         })
         .collect()
+}
+
+/// Whether a run in `dir` would be resumed by a command `template`: the template can pass
+/// `{resume}` and the directory holds `checkpoint.json` (an earlier attempt's state).
+pub fn would_resume(template: &[String], dir: &Path) -> bool {
+    template.iter().any(|a| a.contains("{resume}")) && dir.join(rundir::CHECKPOINT).is_file()
 }
 
 /// Runs the simulator as child processes, `parallel` at a time, each with `threads` threads
 /// (`{threads}` in the command, and the environment variables `TILTH_THREADS`,
 /// `RAYON_NUM_THREADS`). Output goes to the run's `log.txt`, the exit status to `status.json`.
+/// A run with a checkpoint of an unfinished attempt is resumed ([`would_resume`]; the
+/// environment variable `TILTH_RESUME` is `1` then, else `0`).
 #[derive(Debug, Clone)]
 pub struct LocalExecutor {
     /// Command template (see [`ExecutorSpec::command`]).
@@ -80,29 +110,57 @@ impl LocalExecutor {
 
     /// Run one job to its end; never fails (a failure is recorded in the run directory).
     pub fn run_job(&self, job: &Job) -> Result<()> {
-        rundir::clear_attempt(&job.dir)?;
+        let resume = would_resume(&self.command, &job.dir);
+        if resume {
+            rundir::clear_outcome(&job.dir)?;
+        } else {
+            rundir::clear_attempt(&job.dir)?;
+        }
         // Absolute, because the simulator runs inside the run directory.
         let dir = std::fs::canonicalize(&job.dir).map_err(CampaignError::io(&job.dir))?;
         let log_path = dir.join(rundir::LOG);
-        let log = std::fs::File::create(&log_path).map_err(CampaignError::io(&log_path))?;
+        let mut log = std::fs::OpenOptions::new()
+            .create(true)
+            .append(true)
+            .open(&log_path)
+            .map_err(CampaignError::io(&log_path))?;
+        if resume {
+            use std::io::Write;
+            writeln!(
+                log,
+                "--- tilth calibrate: resuming {} from {} ---",
+                job.name,
+                rundir::CHECKPOINT
+            )
+            .map_err(CampaignError::io(&log_path))?;
+        }
         let err = log.try_clone().map_err(CampaignError::io(&log_path))?;
-        let argv = expand_command(&self.command, &self.exe, &dir, self.threads);
+        let argv = expand_command(&self.command, &self.exe, &dir, self.threads, resume);
         let status = Command::new(&argv[0])
             .args(&argv[1..])
             .current_dir(&dir)
             .env("TILTH_THREADS", self.threads.to_string())
             .env("RAYON_NUM_THREADS", self.threads.to_string())
+            .env("TILTH_RESUME", if resume { "1" } else { "0" })
             .stdin(Stdio::null())
             .stdout(log)
             .stderr(err)
             .status();
+        let resumed = if resume {
+            format!(
+                " (resumed from {}; `tilth calibrate run-one … --force` starts it afresh)",
+                rundir::CHECKPOINT
+            )
+        } else {
+            String::new()
+        };
         let st = match status {
             Ok(s) => ExitStatus {
                 exit_code: s.code(),
                 message: match s.code() {
-                    Some(0) => "the simulator exited with status 0".into(),
-                    Some(c) => format!("the simulator exited with status {c}"),
-                    None => "the simulator was killed by a signal".into(),
+                    Some(0) => format!("the simulator exited with status 0{resumed}"),
+                    Some(c) => format!("the simulator exited with status {c}{resumed}"),
+                    None => format!("the simulator was killed by {}{resumed}", signal_words(&s)),
                 },
             },
             Err(e) => {
@@ -116,6 +174,19 @@ impl LocalExecutor {
         };
         rundir::write_status(&dir, &st)
     }
+}
+
+/// `signal 9`, or `a signal` where the number is not known.
+fn signal_words(s: &std::process::ExitStatus) -> String {
+    #[cfg(unix)]
+    {
+        use std::os::unix::process::ExitStatusExt;
+        if let Some(n) = s.signal() {
+            return format!("signal {n}");
+        }
+    }
+    let _ = s;
+    "a signal".into()
 }
 
 impl Executor for LocalExecutor {
@@ -277,6 +348,10 @@ impl SlurmExecutor {
 }
 
 impl Executor for SlurmExecutor {
+    fn runs_here(&self) -> bool {
+        false
+    }
+
     fn execute(&mut self, stage: &str, jobs: &[Job]) -> Result<Dispatch> {
         let path = self.script_path(stage);
         let text = self.script(stage, jobs);
@@ -365,18 +440,37 @@ mod tests {
             Path::new("/opt/tilth"),
             Path::new("/c/runs/rsm-001"),
             4,
+            false,
+        );
+        let fresh = [
+            "/opt/tilth",
+            "run",
+            "/c/runs/rsm-001/scenario.toml",
+            "--out",
+            "/c/runs/rsm-001",
+            "--threads",
+            "4",
+        ];
+        assert_eq!(argv, fresh);
+        // Resuming adds `--resume` where `{resume}` stands (the real `tilth run` flag).
+        let argv = expand_command(
+            &crate::config::default_command(),
+            Path::new("/opt/tilth"),
+            Path::new("/c/runs/rsm-001"),
+            4,
+            true,
+        );
+        assert_eq!(argv[..7], fresh);
+        assert_eq!(argv[7..], ["--resume"]);
+        // Inside a shell line it becomes the flag or nothing.
+        let sh = ["sh".to_string(), "-c".into(), "sim {dir} {resume}".into()];
+        assert_eq!(
+            expand_command(&sh, Path::new("x"), Path::new("/d"), 1, true)[2],
+            "sim /d --resume"
         );
         assert_eq!(
-            argv,
-            [
-                "/opt/tilth",
-                "run",
-                "/c/runs/rsm-001/scenario.toml",
-                "--out",
-                "/c/runs/rsm-001",
-                "--threads",
-                "4"
-            ]
+            expand_command(&sh, Path::new("x"), Path::new("/d"), 1, false)[2],
+            "sim /d "
         );
         assert_eq!(shell_quote("/a b/it's"), "'/a b/it'\\''s'");
         assert_eq!(shell_quote("/plain/path-1"), "/plain/path-1");

@@ -22,7 +22,16 @@
 //! the scenario's `seed`. For tests of failures and resumption, the campaign directory (two
 //! levels above the run directory) may hold `fake-fail.txt` (run names, one a line: those runs
 //! exit with status 1 and no summary), and every call appends the run name to
-//! `invocations.log` there.
+//! `invocations.log` there (`NAME resumed` for a call with `--resume`).
+//!
+//! Checkpoints, as `tilth run` has them: a finished run leaves `checkpoint.json` (the number of
+//! time-series rows written and the response). A run listed in `fake-kill.txt` of the campaign
+//! directory that is started afresh writes the first half of its time series and
+//! `checkpoint.json`, prints `checkpoint written`, and then kills itself with SIGKILL (as if
+//! killed mid-run; use it only with child processes, never with an in-process executor). With
+//! `--resume` ([`simulate_with`]) it reads `checkpoint.json` (an error when there is none, as
+//! `tilth run --resume`), prints `resumed from checkpoint.json at row N`, appends the rest of the
+//! time series and writes the same summary an uninterrupted run writes.
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -72,8 +81,39 @@ fn number(doc: &toml::Value, path: &str) -> Result<f64, String> {
     crate::patch::get_number(doc, path).map_err(|e| e.to_string())
 }
 
-/// Play one run in `dir`: see the module docs.
+/// Rows of the fake time series (`time_s` = 0, 0.05, …, 3.5 s).
+const ROWS: usize = 71;
+
+/// The fake time-series row `i` of a run with final response `y`.
+fn row(i: usize, y: f64) -> String {
+    let t = 0.05 * i as f64;
+    format!("{t},{}\n", y * (1.0 - (-t / 0.5).exp()))
+}
+
+/// Play one run in `dir` afresh: see the module docs.
 pub fn simulate(dir: &Path) -> Result<(), String> {
+    simulate_with(dir, false)
+}
+
+fn listed(campaign: Option<&Path>, file: &str, name: &str) -> bool {
+    campaign
+        .and_then(|c| std::fs::read_to_string(c.join(file)).ok())
+        .is_some_and(|list| list.lines().any(|l| l.trim() == name))
+}
+
+/// Kill this process with SIGKILL (falls back to abort where `kill` is missing).
+fn kill_self() -> ! {
+    let _ = std::io::stdout().flush();
+    let _ = std::process::Command::new("kill")
+        .args(["-KILL", &std::process::id().to_string()])
+        .status();
+    std::thread::sleep(std::time::Duration::from_secs(5));
+    std::process::abort()
+}
+
+/// Play one run in `dir`; `resume`: continue from `checkpoint.json` (`--resume`). See the
+/// module docs.
+pub fn simulate_with(dir: &Path, resume: bool) -> Result<(), String> {
     let name = dir
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
@@ -85,12 +125,10 @@ pub fn simulate(dir: &Path) -> Result<(), String> {
             .append(true)
             .open(c.join("invocations.log"))
         {
-            let _ = writeln!(f, "{name}");
+            let _ = writeln!(f, "{name}{}", if resume { " resumed" } else { "" });
         }
-        if let Ok(list) = std::fs::read_to_string(c.join("fake-fail.txt")) {
-            if list.lines().any(|l| l.trim() == name) {
-                return Err(format!("fake failure of {name} (listed in fake-fail.txt)"));
-            }
+        if listed(Some(c), "fake-fail.txt", &name) {
+            return Err(format!("fake failure of {name} (listed in fake-fail.txt)"));
         }
     }
     let scen_path = dir.join("scenario.toml");
@@ -113,6 +151,54 @@ pub fn simulate(dir: &Path) -> Result<(), String> {
         .unwrap_or(0.0);
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let y = truth(x) + sd * normal(&mut rng);
+    let w = |f: &str, s: &str| {
+        tilth_doe::write_atomic(&dir.join(f), s.as_bytes()).map_err(|e| format!("{f}: {e}"))
+    };
+    let checkpoint = |rows: usize| {
+        w(
+            "checkpoint.json",
+            &serde_json::json!({"run": name, "rows_written": rows, "response": y}).to_string(),
+        )
+    };
+    let (mut ts, first) = if resume {
+        let path = dir.join("checkpoint.json");
+        let cp: serde_json::Value = std::fs::read_to_string(&path)
+            .map_err(|e| format!("--resume: cannot read {}: {e}", path.display()))
+            .and_then(|t| {
+                serde_json::from_str(&t)
+                    .map_err(|e| format!("--resume: {} is not a checkpoint: {e}", path.display()))
+            })?;
+        let rows = cp
+            .get("rows_written")
+            .and_then(serde_json::Value::as_u64)
+            .ok_or("--resume: the checkpoint has no rows_written")? as usize;
+        let ts = std::fs::read_to_string(dir.join("timeseries.csv"))
+            .map_err(|e| format!("--resume: timeseries.csv: {e}"))?;
+        if ts.lines().count() != rows + 1 {
+            return Err(format!(
+                "--resume: timeseries.csv has {} rows, the checkpoint {rows}",
+                ts.lines().count().saturating_sub(1)
+            ));
+        }
+        println!(
+            "tilth-fake-sim (test double): {name}: resumed from checkpoint.json at row {rows}"
+        );
+        (ts, rows)
+    } else {
+        (String::from("time_s,adhered_mass_kg\n"), 0)
+    };
+    if !resume && listed(campaign, "fake-kill.txt", &name) {
+        let half = ROWS / 2;
+        for i in 0..half {
+            ts += &row(i, y);
+        }
+        w("timeseries.csv", &ts)?;
+        checkpoint(half)?;
+        println!(
+            "tilth-fake-sim (test double): {name}: checkpoint written at row {half}; killed (listed in fake-kill.txt)"
+        );
+        kill_self();
+    }
     println!("tilth-fake-sim (test double): {name}: X = {x:?}, seed {seed}, adhered_mass_kg = {y}");
     let summary = serde_json::json!({
         "tilth_version": "fake",
@@ -125,15 +211,11 @@ pub fn simulate(dir: &Path) -> Result<(), String> {
         "stopped_by": null,
         "responses": { "adhered_mass_kg": y },
     });
-    let mut ts = String::from("time_s,adhered_mass_kg\n");
-    for i in 0..=70 {
-        let t = 0.05 * i as f64;
-        ts += &format!("{t},{}\n", y * (1.0 - (-t / 0.5).exp()));
+    for i in first..ROWS {
+        ts += &row(i, y);
     }
-    let w = |f: &str, s: &str| {
-        tilth_doe::write_atomic(&dir.join(f), s.as_bytes()).map_err(|e| format!("{f}: {e}"))
-    };
     w("timeseries.csv", &ts)?;
+    checkpoint(ROWS)?;
     w(
         "summary.json",
         &serde_json::to_string_pretty(&summary).expect("json"),

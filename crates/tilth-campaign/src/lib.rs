@@ -10,6 +10,7 @@
 //! - [`campaign`]: the driver; the campaign directory is the state ([`Campaign::advance`]);
 //! - [`executor`]: local child processes, Slurm job arrays, in-process closures;
 //! - [`rundir`]: one run's directory and when a run counts as done / failed / pending;
+//! - [`lock`]: lock files against two commands on one campaign or one run at a time;
 //! - [`stats`]: every call into `tilth-doe`; [`report`]: the report; [`plan`]: the plan and
 //!   its cost; [`patch`]: dotted-path edits of the scenario;
 //! - [`fake_sim`]: a test double of the simulator (Eq. (6) plus seeded noise).
@@ -26,6 +27,7 @@ pub mod config;
 pub mod error;
 pub mod executor;
 pub mod fake_sim;
+pub mod lock;
 pub mod patch;
 pub mod plan;
 pub mod report;
@@ -37,5 +39,6 @@ pub use campaign::{AdvanceOptions, Campaign, FailedRun, Outcome, RunSpec, StageP
 pub use config::CampaignConfig;
 pub use error::{CampaignError, Result};
 pub use executor::{Dispatch, Executor, InProcessExecutor, Job, LocalExecutor, SlurmExecutor};
+pub use lock::Lock;
 pub use result::CampaignResult;
 pub use rundir::RunState;

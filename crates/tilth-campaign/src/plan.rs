@@ -3,9 +3,16 @@
 //! screening finds significant, so it is listed for every possible count; verification is
 //! `candidates` runs (per refinement round too).
 //!
-//! Cost: particle-steps of one run (particles × steps) from the campaign's `[estimate]` or,
-//! failing that, from a `summary.json` next to the base scenario (a run of it); time at the
-//! measured particle-steps per second of one run (same sources), divided by the runs at a time.
+//! Cost: wall time of one run = particle-steps of one run (particles × steps) / particle-steps
+//! per second of one run; the campaign's time is that × runs / runs at a time. Each number is
+//! taken from the first source that has it:
+//! - particle-steps per second: the `--speed` given to `plan` ([`CostInputs::speed`]); the
+//!   median `particle_steps_per_s` of the finished runs of the campaign directory (a previous
+//!   or partial run of this campaign: measured, same scenario, machine and threads); the
+//!   campaign's `[estimate] particle_steps_per_s`; a `summary.json` beside the base scenario;
+//! - particle-steps per run: the median `particles × steps` of the campaign directory's
+//!   finished runs; `[estimate] particle_steps_per_run`; the `summary.json` beside the base
+//!   scenario.
 
 use crate::config::CampaignConfig;
 use crate::error::Result;
@@ -31,35 +38,137 @@ impl Cost {
     }
 }
 
-/// The campaign's cost per run: `[estimate]`, else `summary.json` beside the base scenario.
+/// Measured numbers for the estimate beyond the campaign file.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct CostInputs {
+    /// Particle-steps per second of one run, measured (e.g. `tilth bench`), from `--speed`.
+    pub speed: Option<f64>,
+    /// A campaign directory whose finished runs' `summary.json` give measured numbers.
+    pub campaign_dir: Option<std::path::PathBuf>,
+}
+
+/// The campaign's cost per run from the campaign file alone (`[estimate]`, else the
+/// `summary.json` beside the base scenario).
 pub fn cost(cfg: &CampaignConfig, campaign_file: &Path) -> Cost {
-    let mut c = Cost {
-        particle_steps_per_run: cfg.estimate.particle_steps_per_run,
-        particle_steps_per_s: cfg.estimate.particle_steps_per_s,
-        source: "campaign [estimate]".into(),
+    cost_with(cfg, campaign_file, &CostInputs::default())
+}
+
+fn median(mut v: Vec<f64>) -> Option<f64> {
+    if v.is_empty() {
+        return None;
+    }
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    Some(if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    })
+}
+
+/// Medians of (particles × steps, particle-steps/s) over the finished runs under
+/// `dir/runs/*/summary.json`, and how many runs gave them.
+pub fn measured_in_campaign(dir: &Path) -> (Option<f64>, Option<f64>, usize) {
+    let mut per_run = Vec::new();
+    let mut speed = Vec::new();
+    let mut n = 0;
+    let Ok(entries) = std::fs::read_dir(dir.join("runs")) else {
+        return (None, None, 0);
     };
-    if c.particle_steps_per_run.is_some() && c.particle_steps_per_s.is_some() {
-        return c;
-    }
-    let base = campaign_file
-        .parent()
-        .unwrap_or(Path::new("."))
-        .join(&cfg.base_scenario);
-    let summary = base.parent().unwrap_or(Path::new(".")).join("summary.json");
-    if let Some(v) = std::fs::read_to_string(&summary)
-        .ok()
-        .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
-    {
+    for e in entries.flatten() {
+        let Some(v) = std::fs::read_to_string(e.path().join(crate::rundir::SUMMARY))
+            .ok()
+            .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
+        else {
+            continue;
+        };
+        if v.get("finished") != Some(&serde_json::Value::Bool(true)) {
+            continue;
+        }
         let f = |k: &str| v.get(k).and_then(serde_json::Value::as_f64);
-        if c.particle_steps_per_run.is_none() {
-            c.particle_steps_per_run = f("particles").zip(f("steps")).map(|(p, s)| p * s);
+        let mut used = false;
+        if let Some(ps) = f("particles").zip(f("steps")).map(|(p, s)| p * s) {
+            if ps > 0.0 {
+                per_run.push(ps);
+                used = true;
+            }
         }
-        if c.particle_steps_per_s.is_none() {
-            c.particle_steps_per_s = f("particle_steps_per_s").filter(|v| *v > 0.0);
+        if let Some(sp) = f("particle_steps_per_s").filter(|v| v.is_finite() && *v > 0.0) {
+            speed.push(sp);
+            used = true;
         }
-        c.source = format!("campaign [estimate] and {}", summary.display());
+        n += usize::from(used);
     }
-    c
+    (median(per_run), median(speed), n)
+}
+
+/// The campaign's cost per run from the sources in the module docs, best first.
+pub fn cost_with(cfg: &CampaignConfig, campaign_file: &Path, inputs: &CostInputs) -> Cost {
+    let mut per_run: Option<(f64, String)> = None;
+    let mut speed: Option<(f64, String)> = inputs.speed.map(|v| {
+        (
+            v,
+            "--speed (measured, given on the command line)".to_string(),
+        )
+    });
+    if let Some(d) = &inputs.campaign_dir {
+        let (ps, sp, n) = measured_in_campaign(d);
+        let src = format!("median of {n} finished runs in {}", d.display());
+        if per_run.is_none() {
+            per_run = ps.map(|v| (v, src.clone()));
+        }
+        if speed.is_none() {
+            speed = sp.map(|v| (v, src));
+        }
+    }
+    if per_run.is_none() {
+        per_run = cfg
+            .estimate
+            .particle_steps_per_run
+            .map(|v| (v, "campaign [estimate]".to_string()));
+    }
+    if speed.is_none() {
+        speed = cfg
+            .estimate
+            .particle_steps_per_s
+            .map(|v| (v, "campaign [estimate]".to_string()));
+    }
+    if per_run.is_none() || speed.is_none() {
+        let base = campaign_file
+            .parent()
+            .unwrap_or(Path::new("."))
+            .join(&cfg.base_scenario);
+        let summary = base.parent().unwrap_or(Path::new(".")).join("summary.json");
+        if let Some(v) = std::fs::read_to_string(&summary)
+            .ok()
+            .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
+        {
+            let f = |k: &str| v.get(k).and_then(serde_json::Value::as_f64);
+            let src = summary.display().to_string();
+            if per_run.is_none() {
+                per_run = f("particles")
+                    .zip(f("steps"))
+                    .map(|(p, s)| (p * s, src.clone()));
+            }
+            if speed.is_none() {
+                speed = f("particle_steps_per_s")
+                    .filter(|v| *v > 0.0)
+                    .map(|v| (v, src));
+            }
+        }
+    }
+    let source = match (&per_run, &speed) {
+        (Some((_, a)), Some((_, b))) if a == b => a.clone(),
+        (Some((_, a)), Some((_, b))) => format!("particle-steps per run: {a}; speed: {b}"),
+        (Some((_, a)), None) => a.clone(),
+        (None, Some((_, b))) => b.clone(),
+        (None, None) => String::new(),
+    };
+    Cost {
+        particle_steps_per_run: per_run.map(|p| p.0),
+        particle_steps_per_s: speed.map(|p| p.0),
+        source,
+    }
 }
 
 /// Human-readable seconds.
@@ -75,8 +184,17 @@ pub fn duration(s: f64) -> String {
     }
 }
 
-/// The plan as text (what `tilth calibrate plan` prints).
+/// The plan as text from the campaign file alone (see [`plan_text_with`]).
 pub fn plan_text(cfg: &CampaignConfig, campaign_file: &Path) -> Result<String> {
+    plan_text_with(cfg, campaign_file, &CostInputs::default())
+}
+
+/// The plan as text (what `tilth calibrate plan` prints), the cost from [`cost_with`].
+pub fn plan_text_with(
+    cfg: &CampaignConfig,
+    campaign_file: &Path,
+    inputs: &CostInputs,
+) -> Result<String> {
     let mut s = String::new();
     let design = stats::screening_design(&cfg.doe_factors(), cfg.screening.runs)?;
     let nf = cfg.factors.len();
@@ -149,7 +267,7 @@ pub fn plan_text(cfg: &CampaignConfig, campaign_file: &Path) -> Result<String> {
         s,
         "\nTotal runs: {total_typ} with {k_typ} significant factors; at most {total_max}."
     );
-    let c = cost(cfg, campaign_file);
+    let c = cost_with(cfg, campaign_file, inputs);
     let par = if cfg.executor.kind == "local" {
         cfg.executor.parallel()
     } else {
@@ -170,10 +288,10 @@ pub fn plan_text(cfg: &CampaignConfig, campaign_file: &Path) -> Result<String> {
             );
         }
         (Some(ps), None) => {
-            let _ = writeln!(s, "Cost: {ps:.3e} particle-steps per run, {:.3e} for {total_typ} runs; no throughput known (set [estimate] particle_steps_per_s, from `tilth bench`).", ps * total_typ as f64);
+            let _ = writeln!(s, "Cost: {ps:.3e} particle-steps per run, {:.3e} for {total_typ} runs; no throughput known (give --speed PARTICLE_STEPS_PER_S, e.g. from `tilth bench`, or set [estimate] particle_steps_per_s).", ps * total_typ as f64);
         }
         _ => {
-            let _ = writeln!(s, "Cost: unknown; set [estimate] particle_steps_per_run and particle_steps_per_s, or put a summary.json of a base-scenario run beside it.");
+            let _ = writeln!(s, "Cost: unknown; set [estimate] particle_steps_per_run and particle_steps_per_s (or give --speed), or put a summary.json of a base-scenario run beside it.");
         }
     }
     Ok(s)
@@ -213,5 +331,73 @@ mod tests {
             p.contains("screening-001     +1   +1   -1   +1   +1   +1   -1   -1   -1   +1   -1"),
             "{p}"
         );
+    }
+
+    #[test]
+    fn a_measured_speed_is_used_before_the_estimate() {
+        let text = "base_scenario = \"nowhere.toml\"\ntarget = 3.2\n[estimate]\nparticle_steps_per_run = 3.6e10\nparticle_steps_per_s = 1.0e7\n[[factors]]\nname = \"A\"\npath = \"p\"\nlow = 0\nhigh = 1\n";
+        let cfg = CampaignConfig::from_toml_str(text, Path::new("c.toml")).unwrap();
+        let file = Path::new("c.toml");
+        // The estimate alone: 3.6e10 / 1e7 = 3600 s.
+        assert_eq!(cost(&cfg, file).seconds_per_run(), Some(3600.0));
+        // --speed wins over [estimate]: 3.6e10 / 2e7 = 1800 s.
+        let c = cost_with(
+            &cfg,
+            file,
+            &CostInputs {
+                speed: Some(2.0e7),
+                campaign_dir: None,
+            },
+        );
+        assert_eq!(c.seconds_per_run(), Some(1800.0));
+        assert!(c.source.contains("--speed"), "{}", c.source);
+        // Finished runs of the campaign directory: medians of their summaries (an unfinished
+        // run and a run without a summary do not count).
+        let d = std::env::temp_dir().join(format!("tilth-plan-measured-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&d);
+        for (name, speed, finished) in [
+            ("r1", 4.0e7, true),
+            ("r2", 6.0e7, true),
+            ("r3", 5.0e7, true),
+            ("r4", 1.0e3, false),
+        ] {
+            let r = d.join("runs").join(name);
+            std::fs::create_dir_all(&r).unwrap();
+            std::fs::write(
+                r.join("summary.json"),
+                format!("{{\"finished\": {finished}, \"particles\": 2000, \"steps\": 50000, \"particle_steps_per_s\": {speed}}}"),
+            )
+            .unwrap();
+        }
+        std::fs::create_dir_all(d.join("runs/r5")).unwrap();
+        let inputs = CostInputs {
+            speed: None,
+            campaign_dir: Some(d.clone()),
+        };
+        let c = cost_with(&cfg, file, &inputs);
+        assert_eq!(c.particle_steps_per_run, Some(1.0e8));
+        assert_eq!(c.particle_steps_per_s, Some(5.0e7));
+        assert_eq!(c.seconds_per_run(), Some(2.0));
+        assert!(
+            c.source.contains("median of 3 finished runs"),
+            "{}",
+            c.source
+        );
+        let p = plan_text_with(&cfg, file, &inputs).unwrap();
+        assert!(
+            p.contains("at 5.000e7 particle-steps/s = 2 s per run"),
+            "{p}"
+        );
+        // --speed still wins over the measured runs for the speed, not for the run size.
+        let c = cost_with(
+            &cfg,
+            file,
+            &CostInputs {
+                speed: Some(1.0e8),
+                ..inputs
+            },
+        );
+        assert_eq!(c.seconds_per_run(), Some(1.0));
+        let _ = std::fs::remove_dir_all(&d);
     }
 }

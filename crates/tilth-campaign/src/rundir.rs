@@ -3,7 +3,10 @@
 //! `summary.json` and `log.txt` written by the simulator, `status.json` (the exit status)
 //! written by the executor. A run is *done* when its summary is present and valid (it is then
 //! never run again), *failed* when the simulator exited without a valid summary, and *pending*
-//! otherwise (never started, or killed before it exited).
+//! otherwise (never started, or killed before it exited). `checkpoint.json`, written by the
+//! simulator while it runs, lets the next attempt resume instead of starting afresh
+//! (see [`crate::executor`]); `run.lock` is held while a process executes the run
+//! ([`crate::lock`]).
 
 use crate::error::{CampaignError, Result};
 use serde::{Deserialize, Serialize};
@@ -20,6 +23,9 @@ pub const SUMMARY: &str = "summary.json";
 pub const LOG: &str = "log.txt";
 /// The exit status, written by the executor once the simulator has exited.
 pub const STATUS: &str = "status.json";
+/// The simulator's checkpoint (`tilth run` writes it at intervals and at the end; `--resume`
+/// continues from it).
+pub const CHECKPOINT: &str = "checkpoint.json";
 
 /// Where a run stands.
 #[derive(Debug, Clone, PartialEq)]
@@ -131,17 +137,50 @@ pub fn run_state(dir: &Path, key: &str) -> RunState {
     }
 }
 
-/// Remove the outputs of a previous attempt (summary, status, log) before a retry.
+/// Remove the outputs of a previous attempt (summary, status, log) before a fresh attempt.
 pub fn clear_attempt(dir: &Path) -> Result<()> {
-    for f in [SUMMARY, STATUS, LOG] {
-        let p = dir.join(f);
-        match std::fs::remove_file(&p) {
-            Ok(()) => {}
-            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
-            Err(e) => return Err(CampaignError::Io { path: p, source: e }),
-        }
+    clear_outcome(dir)?;
+    remove_if_there(&dir.join(LOG))
+}
+
+/// Remove the outcome of a previous attempt (summary, status) but keep its log and checkpoint,
+/// before the attempt is resumed.
+pub fn clear_outcome(dir: &Path) -> Result<()> {
+    for f in [SUMMARY, STATUS] {
+        remove_if_there(&dir.join(f))?;
     }
     Ok(())
+}
+
+/// Remove the checkpoint, so that the next attempt starts afresh (`run-one --force`).
+pub fn clear_checkpoint(dir: &Path) -> Result<()> {
+    remove_if_there(&dir.join(CHECKPOINT))
+}
+
+/// Take the lock of the run directory `dir` (see [`crate::lock`]).
+pub fn lock(dir: &Path, command: &str) -> Result<crate::lock::Lock> {
+    std::fs::create_dir_all(dir).map_err(CampaignError::io(dir))?;
+    crate::lock::acquire(
+        &dir.join(crate::lock::RUN_LOCK),
+        &format!(
+            "run directory {}",
+            std::path::absolute(dir)
+                .unwrap_or_else(|_| dir.to_path_buf())
+                .display()
+        ),
+        command,
+    )
+}
+
+fn remove_if_there(p: &Path) -> Result<()> {
+    match std::fs::remove_file(p) {
+        Ok(()) => Ok(()),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(()),
+        Err(e) => Err(CampaignError::Io {
+            path: p.to_path_buf(),
+            source: e,
+        }),
+    }
 }
 
 /// Record the exit status of the run in `dir` (atomically).

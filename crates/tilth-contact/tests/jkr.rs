@@ -522,3 +522,40 @@ fn law_with_history_warm_start_matches_a_fresh_solve() {
     }
     println!("JKR law, warm vs fresh start: worst relative force difference {worst:.2e}");
 }
+
+/// The cut-off stiffness dF/dδ just inside −δc equals the finite-difference slope of the law's
+/// own force there, and the snap time √(m*/|k|) of the paper's soil (R = 4 mm, G = 1 MPa) is a
+/// sixth of the Rayleigh step across the paper's γ range: what makes 5 % of Δt_R the safe step.
+#[test]
+fn cutoff_stiffness_is_the_slope_of_the_force_and_sets_the_snap_time() {
+    let e_star = effective_youngs_modulus(&SOIL, &SOIL);
+    for gamma in [50.0, 61.55, 75.0, 100.0] {
+        let jkr = Jkr::new(gamma, e_star);
+        let dc = jkr.critical_separation(R_STAR);
+        let law = law(gamma, JkrVariant::Edem);
+        let force = |d: f64| {
+            let mut h = ContactHistory::default();
+            law.compute(&at_rest(d), &mut h).unwrap().normal_force
+        };
+        let h = 1e-6 * dc;
+        let fd = (force(-dc + 2.0 * h) - force(-dc + h)) / h;
+        let k = jkr.cutoff_stiffness(R_STAR).unwrap();
+        assert!(
+            k < 0.0,
+            "γ = {gamma}: the attraction grows as the pair closes"
+        );
+        // the slope changes fast near the turning point of δ(a): a small step, 0.1 %
+        assert!(
+            (fd - k).abs() < 1e-3 * k.abs(),
+            "γ = {gamma}: k = {k}, slope {fd}"
+        );
+        let m = SOIL.density * 4.0 / 3.0 * PI * 0.004f64.powi(3);
+        let tau = jkr.snap_time(R_STAR, 0.5 * m).unwrap();
+        let ratio = tau / tilth_contact::rayleigh_time_step(&SOIL, 0.004);
+        assert!(
+            (0.15..0.19).contains(&ratio),
+            "γ = {gamma}: τ/Δt_R = {ratio}"
+        );
+    }
+    assert!(Jkr::new(0.0, e_star).snap_time(R_STAR, 1e-4).is_none());
+}

@@ -414,7 +414,7 @@ fn candidate_forces(
             new_hist[kept] = h;
             kept += 1;
         }
-        if delta > k.overlap_limit * r {
+        if delta > k.geometry_overlap_limit * r {
             out.violation = out.violation.max(delta / r);
         }
         out.force += f.force;

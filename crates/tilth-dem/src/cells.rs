@@ -4,6 +4,7 @@
 use crate::domain::Domain;
 use crate::error::DemError;
 use glam::DVec3;
+use rayon::prelude::*;
 
 /// A regular grid over the domain with cells at least `min_size` wide.
 #[derive(Clone, Debug, Default)]
@@ -78,9 +79,9 @@ impl CellGrid {
         let u = (x - self.lo) * self.inv_size;
         let mut c = [0usize; 3];
         for a in 0..3 {
-            let k = u[a].floor();
-            c[a] = if k >= 0.0 {
-                (k as usize).min(self.n[a] - 1)
+            // For u ≥ 0 (−0 included) truncation is the floor; below 0 (and NaN) the cell is 0.
+            c[a] = if u[a] >= 0.0 {
+                (u[a] as usize).min(self.n[a] - 1)
             } else {
                 0
             };
@@ -93,13 +94,33 @@ impl CellGrid {
         (c[2] * self.n[1] + c[1]) * self.n[0] + c[0]
     }
 
-    /// Bins all positions (counting sort; stable, so each cell lists particles in index order).
+    /// Serial [`CellGrid::bin_with`].
+    #[cfg(test)]
     pub fn bin(&mut self, pos: &[DVec3]) {
+        self.bin_with(pos, false);
+    }
+
+    /// Bins all positions (counting sort; stable, so each cell lists particles in index order).
+    /// With `parallel`, the cells of the particles are found on the current rayon pool; the
+    /// sort itself is serial (same result).
+    pub fn bin_with(&mut self, pos: &[DVec3], parallel: bool) {
         let ncell = self.start.len() - 1;
-        self.cell_of.clear();
-        for &x in pos {
-            let c = self.index(self.coords(x));
-            self.cell_of.push(c as u32);
+        if parallel && pos.len() >= 4096 {
+            let mut cell_of = std::mem::take(&mut self.cell_of);
+            cell_of.resize(pos.len(), 0);
+            let grid = &*self;
+            cell_of
+                .par_iter_mut()
+                .zip(pos.par_iter())
+                .with_min_len(2048)
+                .for_each(|(c, &x)| *c = grid.index(grid.coords(x)) as u32);
+            self.cell_of = cell_of;
+        } else {
+            self.cell_of.clear();
+            for &x in pos {
+                let c = self.index(self.coords(x));
+                self.cell_of.push(c as u32);
+            }
         }
         self.start.iter_mut().for_each(|s| *s = 0);
         for &c in &self.cell_of {

@@ -25,5 +25,8 @@ fn particle_text(id: &Option<u32>) -> String {
 }
 
 /// Advice for anything that looks like an unstable integration.
+/// Advice for an overlap beyond the limit: a step too long for the contact stiffness, or a
+/// particle wedged by a tool (soft soil, G ≈ 1 MPa, under tool loads overlaps reach 0.5–1 R).
+pub(crate) const ADVICE_OVERLAP: &str = "if the time step is the cause (check with a smaller fraction: 5 % of the Rayleigh step is a safe start), reduce it; if the overlap stays at a smaller step it is physical — soft particles under tool loads, or a particle wedged in a gap narrower than its diameter between a tool and a wall: widen the gap, stiffen the particles, or raise the limit";
 pub(crate) const ADVICE_DT: &str =
     "reduce the time step fraction (5 % of the Rayleigh step is a safe start) or check the contact stiffness and initial overlaps";

@@ -104,8 +104,11 @@ pub(crate) struct Kernel<'a> {
     pub nm: usize,
     pub shifts: &'a [DVec3; 27],
     pub dt: f64,
-    /// Allowed overlap as a fraction of the smaller radius.
+    /// Allowed particle–particle and particle–wall overlap as a fraction of the smaller radius.
     pub overlap_limit: f64,
+    /// Allowed particle–body (mesh) overlap as a fraction of the radius; walls (half-spaces)
+    /// use `overlap_limit`.
+    pub geometry_overlap_limit: f64,
 }
 
 impl Kernel<'_> {
@@ -200,6 +203,7 @@ impl Kernel<'_> {
         };
         let r = self.radius[i];
         let delta = r - gap;
+        // a wall is a half-space: an overlap beyond R cannot push the particle through it
         if delta > self.overlap_limit * r {
             v.record(delta / r, i, Some(w));
         }
@@ -636,6 +640,7 @@ mod tests {
             shifts: &pk.shifts,
             dt: 1e-6,
             overlap_limit: f64::INFINITY,
+            geometry_overlap_limit: f64::INFINITY,
         }
     }
 

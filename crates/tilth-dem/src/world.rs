@@ -2,7 +2,7 @@
 
 use crate::bodies::{Body, BodyContact, BodyContacts};
 use crate::cells::CellGrid;
-use crate::diagnostics::{Diagnosis, ADVICE_DT};
+use crate::diagnostics::{Diagnosis, ADVICE_DT, ADVICE_OVERLAP};
 use crate::domain::Domain;
 use crate::energy::{self, Energy};
 use crate::error::{positive, DemError};
@@ -31,9 +31,15 @@ pub struct WorldConfig {
     /// Sort particles spatially (cell order) every this many neighbour rebuilds; 0 = never.
     /// Default 20.
     pub sort_every: u32,
-    /// Largest allowed overlap as a fraction of the (smaller) radius; beyond it `step`
-    /// stops with a diagnosis. Default 0.3.
+    /// Largest allowed particle–particle and particle–wall overlap as a fraction of the
+    /// smaller radius, in (0, 2); beyond it `step` stops with a diagnosis. Default 0.3.
     pub max_overlap_fraction: f64,
+    /// Largest allowed particle–body (tool mesh) overlap as a fraction of the particle radius,
+    /// in (0, 1]: at 1 the centre reaches the surface, past which a thin part pushes the
+    /// particle through rather than back (walls are half-spaces and use
+    /// `max_overlap_fraction`). Default 0.3.
+    #[serde(default = "default_geometry_overlap")]
+    pub max_geometry_overlap_fraction: f64,
     /// Check that the mechanical energy does not grow every this many steps; 0 = never.
     /// Default 100.
     pub energy_check_interval: u64,
@@ -46,6 +52,10 @@ pub struct WorldConfig {
     pub body_skin: Option<f64>,
 }
 
+fn default_geometry_overlap() -> f64 {
+    0.3
+}
+
 impl WorldConfig {
     /// Defaults for `domain` (see the field docs).
     pub fn new(domain: Domain) -> Self {
@@ -56,6 +66,7 @@ impl WorldConfig {
             threads: 1,
             sort_every: 20,
             max_overlap_fraction: 0.3,
+            max_geometry_overlap_fraction: 0.3,
             energy_check_interval: 100,
             energy_growth_tolerance: 0.5,
             body_skin: None,
@@ -80,10 +91,18 @@ impl WorldConfig {
                 "[1, 1024]",
             ));
         }
-        if !(self.max_overlap_fraction > 0.0 && self.max_overlap_fraction <= 1.0) {
+        if !(self.max_overlap_fraction > 0.0 && self.max_overlap_fraction < 2.0) {
             return Err(DemError::out_of_range(
                 "config.max_overlap_fraction",
                 self.max_overlap_fraction,
+                "(0, 2)",
+            ));
+        }
+        if !(self.max_geometry_overlap_fraction > 0.0 && self.max_geometry_overlap_fraction <= 1.0)
+        {
+            return Err(DemError::out_of_range(
+                "config.max_geometry_overlap_fraction",
+                self.max_geometry_overlap_fraction,
                 "(0, 1]",
             ));
         }
@@ -569,6 +588,7 @@ impl World {
             shifts: &shifts,
             dt,
             overlap_limit: self.config.max_overlap_fraction,
+            geometry_overlap_limit: self.config.max_geometry_overlap_fraction,
         };
         let v = if par {
             let acc = forces::Accumulators {
@@ -628,46 +648,68 @@ impl World {
     /// Wraps positions, sorts particles spatially when due, bins them and rebuilds the
     /// particle and wall lists (histories carried over).
     fn rebuild(&mut self) -> Result<(), Diagnosis> {
+        use rayon::prelude::*;
         self.refresh_tables();
         let domain = self.config.domain;
-        for i in 0..self.particles.len() {
-            let x = self.particles.pos[i];
+        let par = self.parallel();
+        // The first particle (in slot order) that is not finite or outside the domain.
+        let bad = |x: &DVec3| !x.is_finite() || !domain.contains(*x);
+        let pos = &mut self.particles.pos;
+        let first_bad = if par {
+            pos.par_iter().with_min_len(4096).position_first(bad)
+        } else {
+            pos.iter().position(bad)
+        };
+        if let Some(i) = first_bad {
+            // As a serial check-and-wrap pass would have left them.
+            for x in &mut pos[..i] {
+                *x = domain.wrap(*x);
+            }
+            let x = pos[i];
             if !x.is_finite() {
                 return Err(self.non_finite_diagnosis());
             }
-            if !domain.contains(x) {
-                return Err(self.diagnosis(
-                    Some(self.particles.id[i]),
-                    format!("particle left the domain at {x} (domain {} … {})", domain.lo, domain.hi),
-                    "enlarge the domain, close it with walls, or reduce the time step fraction if it was shot out by an overlap",
-                ));
+            return Err(self.diagnosis(
+                Some(self.particles.id[i]),
+                format!("particle left the domain at {x} (domain {} … {})", domain.lo, domain.hi),
+                "enlarge the domain, close it with walls, or reduce the time step fraction if it was shot out by an overlap",
+            ));
+        }
+        if domain.periodic.contains(&true) {
+            if par {
+                pos.par_iter_mut()
+                    .with_min_len(4096)
+                    .for_each(|x| *x = domain.wrap(*x));
+            } else {
+                pos.iter_mut().for_each(|x| *x = domain.wrap(*x));
             }
-            self.particles.pos[i] = domain.wrap(x);
         }
         let sort_due =
             self.config.sort_every > 0 && self.rebuilds % self.config.sort_every as u64 == 0;
         if sort_due && self.rebuilds > 0 {
-            self.cells.bin(&self.particles.pos);
+            self.cells.bin_with(&self.particles.pos, par);
             self.order.clear();
             self.order.extend_from_slice(&self.cells.items);
             self.apply_order();
         }
-        self.cells.bin(&self.particles.pos);
+        self.cells.bin_with(&self.particles.pos, par);
         let nm = self.materials.len();
-        self.neighbours.build(
+        self.neighbours.build_with(
             &self.particles,
             &self.prev_index,
             &self.cells,
             &domain,
             &self.list_gap,
             nm,
+            par,
         );
-        self.wall_contacts.build(
+        self.wall_contacts.build_with(
             &self.particles,
             &self.prev_index,
             &self.walls,
             &self.wall_gap,
             nm,
+            par,
         );
         self.at_build.clear();
         self.at_build.extend_from_slice(&self.particles.pos);
@@ -833,13 +875,18 @@ impl World {
             ),
             (None, None) => " between particles".to_string(),
         };
+        let limit = if v.body.is_some() {
+            self.config.max_geometry_overlap_fraction
+        } else {
+            self.config.max_overlap_fraction
+        };
         self.diagnosis(
             Some(self.particles.id[v.slot]),
             format!(
                 "overlap{with} reached {:.3} of the radius, above the limit {}",
-                v.ratio, self.config.max_overlap_fraction
+                v.ratio, limit
             ),
-            ADVICE_DT,
+            ADVICE_OVERLAP,
         )
     }
 
@@ -944,6 +991,7 @@ impl World {
             shifts: &shifts,
             dt: 0.0,
             overlap_limit: f64::INFINITY,
+            geometry_overlap_limit: f64::INFINITY,
         };
         let mut out = Vec::new();
         let mut v = Violation::default();

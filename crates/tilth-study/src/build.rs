@@ -92,13 +92,30 @@ pub fn domain(s: &Scenario) -> Result<Domain, DemError> {
         b.periodic.iter().any(|a| a == "y"),
         false,
     ];
-    Domain::new(DVec3::ZERO, DVec3::new(b.size[0], b.size[1], top), periodic)
+    // Walled sides get a margin: soft cohesive soil pressed against a wall by a tool can
+    // overlap it by more than a radius (the wall is a half-space and still pushes it back),
+    // and such a particle has not left the bin.
+    let pad = |a: usize| {
+        if a < 2 && periodic[a] {
+            0.0
+        } else {
+            WALL_MARGIN
+        }
+    };
+    let lo = DVec3::new(-pad(0), -pad(1), -pad(2));
+    let hi = DVec3::new(b.size[0] + pad(0), b.size[1] + pad(1), top);
+    Domain::new(lo, hi, periodic)
 }
 
-/// The bin's static walls: the floor, and side walls on the non-periodic horizontal axes.
+/// Distance the domain extends beyond each bin wall (m).
+pub const WALL_MARGIN: f64 = 0.01;
+
+/// The bin's static walls: the floor, and side walls on the non-periodic horizontal axes, on
+/// the bin's faces (the domain extends [`WALL_MARGIN`] beyond them).
 pub fn bin_walls(s: &Scenario, domain: &Domain) -> Result<Vec<Wall>, DemError> {
     let steel = material_index(s, &s.bin.material) as u16;
-    let walls = Wall::bin(domain.lo, domain.hi, steel, false)?;
+    let hi = DVec3::new(s.bin.size[0], s.bin.size[1], domain.hi.z);
+    let walls = Wall::bin(DVec3::ZERO, hi, steel, false)?;
     Ok(walls
         .into_iter()
         .filter(|w| {
@@ -117,6 +134,7 @@ pub fn world(s: &Scenario) -> Result<World, DemError> {
     config.gravity = DVec3::from_array(s.gravity);
     config.threads = s.threads;
     config.max_overlap_fraction = s.safety.max_overlap_fraction;
+    config.max_geometry_overlap_fraction = s.safety.max_geometry_overlap_fraction;
     let mut world = World::new(config, material_table(s)?)?;
     for w in bin_walls(s, &domain)? {
         world.add_wall(w)?;

@@ -7,7 +7,9 @@
 //! - `scenario.toml` — the scenario as run; `bed.json` — the bed the run started from;
 //! - `timeseries.csv` — one row per save time (SPEC §5 columns);
 //! - `particles.pvd` + `frames/particles_NNNNNN.vtp` — ParaView frames;
-//! - `checkpoint.json` — full state at the last checkpoint; `summary.json` — responses and facts.
+//! - `checkpoint.json` — full state at the last checkpoint (`--resume` continues from it);
+//!   `stopped_checkpoint.json` — the state a diagnosis stopped the run in; `summary.json` —
+//!   responses and facts.
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -319,6 +321,33 @@ fn row(world: &World, r: &Reading) -> Vec<f64> {
     v
 }
 
+/// The slab export (SPEC §5, the paper's Geometry Bin) of the particles in box `b`.
+fn slab(
+    world: &World,
+    r: &Reading,
+    b: &crate::scenario::ZoneBoxSpec,
+    path: &Path,
+) -> Result<usize, OutputError> {
+    let p = world.particles();
+    let ids: Vec<u64> = p.id.iter().map(|&i| i as u64).collect();
+    let pos: Vec<[f64; 3]> = p.pos.iter().map(|x| x.to_array()).collect();
+    let vel: Vec<[f64; 3]> = p.vel.iter().map(|x| x.to_array()).collect();
+    let f = ParticleFrame {
+        ids: &ids,
+        positions: &pos,
+        velocities: &vel,
+        radii: &p.radius,
+        zone: &p.zone,
+        adhered: &r.adhered,
+        ..Default::default()
+    };
+    let bx = output::SlabBox {
+        min: b.min,
+        max: b.max,
+    };
+    output::write_slab(path, &bx, &f)
+}
+
 fn frame(world: &World, r: &Reading, frames: &mut FrameSet) -> Result<(), OutputError> {
     let p = world.particles();
     let ids: Vec<u64> = p.id.iter().map(|&i| i as u64).collect();
@@ -368,13 +397,25 @@ fn write_checkpoint(
     world: &World,
     state: &LoopState,
 ) -> Result<(), RunError> {
+    write_checkpoint_as(dir, "checkpoint.json", s, world, state)
+}
+
+/// A checkpoint under another name (`stopped_checkpoint.json`: the state a diagnosis stopped
+/// in, for inspection; `--resume` uses `checkpoint.json`, the last good one).
+fn write_checkpoint_as(
+    dir: &Path,
+    name: &str,
+    s: &Scenario,
+    world: &World,
+    state: &LoopState,
+) -> Result<(), RunError> {
     let file = CheckpointFile {
         version: 1,
         scenario_name: s.name.clone(),
         state: state.clone(),
         world: world.checkpoint(),
     };
-    let path = dir.join("checkpoint.json");
+    let path = dir.join(name);
     output::write_atomic(&path, |w| {
         serde_json::to_writer(&mut *w, &file).map_err(std::io::Error::other)
     })?;
@@ -405,20 +446,26 @@ fn fresh_world(s: &Scenario, dir: &Path, obs: &mut dyn Observer) -> Result<World
             }
             None => {
                 obs.message("making the soil bed (insert, settle, trim) …");
-                bed::make(s, bed::DEFAULT_SETTLE_FRICTION)?
+                bed::make(s, bed::SettleFriction::Auto)?
             }
         };
         let r = &bed.report;
         obs.message(&format!(
             "bed: {} particles, bulk density {:.1} kg/m³ (target {:.1}), solid fraction {:.3}, \
-             coordination number {:.2}",
+             coordination number {:.2}, settle friction {:.4}{}",
             r.particles,
             r.bulk_density,
             r.target_bulk_density,
             r.solid_fraction,
-            r.coordination_number
+            r.coordination_number,
+            r.settle_friction,
+            if r.calibrated { " (calibrated)" } else { "" }
         ));
+        for w in &r.warnings {
+            obs.message(&format!("warning: {w}"));
+        }
         bed.save(&dir.join("bed.json"))?;
+        let bed = crate::relax::relax(s, &bed, obs)?;
         bed.add_to(&mut world, build::material_index(s, &spec.material))?;
     }
     add_tools(s, &mut world)?;
@@ -494,6 +541,9 @@ pub fn run(s: &Scenario, opts: &RunOptions, obs: &mut dyn Observer) -> Result<Su
     ));
     if p.fraction > 0.4 {
         obs.message("warning: a time step above 0.4 of the Rayleigh step may be unstable");
+    }
+    if let Some(w) = crate::stability::jkr_step_warning(s, &world, p.dt, p.rayleigh) {
+        obs.message(&w);
     }
     // zone of origin at the start of tillage
     {
@@ -584,6 +634,9 @@ fn run_loop(
                 let f = pics.join(format!("side_t{now:.3}s.png"));
                 crate::pictures::side_view(&f, world, plan.view.0, plan.view.1)
                     .map_err(|e| RunError::Invalid(e.to_string()))?;
+                if let Some(b) = &s.output.slab {
+                    slab(world, &r, b, &dir.join(format!("slab_t{now:.3}s.csv")))?;
+                }
             }
             last_reading = Some(r);
             state.next_save += 1;
@@ -613,10 +666,12 @@ fn run_loop(
     }
     let wall = state.wall_before_s + started.elapsed().as_secs_f64();
     let finished = world.steps() >= end && stopped.is_none();
+    let mut st = state.clone();
+    st.wall_before_s = wall;
     if stopped.is_none() {
-        let mut st = state.clone();
-        st.wall_before_s = wall;
         write_checkpoint(dir, s, world, &st)?;
+    } else {
+        write_checkpoint_as(dir, "stopped_checkpoint.json", s, world, &st)?;
     }
     let mut summary = Summary::new();
     summary.seed = s.seed;

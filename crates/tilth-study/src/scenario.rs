@@ -110,6 +110,15 @@ pub struct TimeSpec {
     /// Interval between checkpoints, s (default: only at the end).
     #[serde(default)]
     pub checkpoint_interval: Option<f64>,
+    /// Time the bed relaxes under the run's own contact law, alone and at a step of at most
+    /// 5 % of the Rayleigh step, before t = 0 (s); 0 = none. Default 0.03 s (see
+    /// `tilth_study::relax`).
+    #[serde(default = "default_relax_time")]
+    pub relax_time: f64,
+}
+
+fn default_relax_time() -> f64 {
+    0.03
 }
 
 /// A bulk material (SPEC §2).
@@ -440,24 +449,38 @@ fn yes() -> bool {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SafetySpec {
-    /// Largest allowed overlap as a fraction of the smaller radius.
+    /// Largest allowed particle–particle and particle–wall overlap as a fraction of the smaller
+    /// radius, in (0, 2).
     #[serde(default = "default_overlap")]
     pub max_overlap_fraction: f64,
+    /// Largest allowed particle–tool overlap as a fraction of the particle radius, in (0, 1].
+    #[serde(default = "default_geometry_overlap")]
+    pub max_geometry_overlap_fraction: f64,
 }
 
 impl Default for SafetySpec {
     fn default() -> Self {
         SafetySpec {
             max_overlap_fraction: default_overlap(),
+            max_geometry_overlap_fraction: default_geometry_overlap(),
         }
     }
 }
 
-/// 0.5: the paper's soil is soft (G = 1 MPa) and strongly cohesive, so that JKR contacts rest
-/// at overlaps of 0.1–0.2 R and dynamic peaks go well beyond; half the radius still catches a
-/// step that is too long.
+/// 1.5: the paper's soil is soft (G = 1 MPa) and strongly cohesive. JKR contacts rest at
+/// 0.1–0.3 R, and a tool cutting the bonded bed loads force chains to overlaps of 0.5–1 R at
+/// any time step (measured at 2.5, 5 and 10 % of the Rayleigh step): that is the physics of
+/// these parameters, which EDEM runs without a guard. The bound stops what is no longer a
+/// contact at all — centres closing to within half a radius — and `max_overlap_ratio` in the
+/// time series shows the level reached. Overlaps above 0.5 R are reported as a warning.
 fn default_overlap() -> f64 {
-    0.5
+    1.5
+}
+
+/// 1.0: at an overlap of one radius the particle's centre reaches the tool surface; past it a
+/// thin part (a blade) pushes the particle through instead of back.
+fn default_geometry_overlap() -> f64 {
+    1.0
 }
 
 impl Scenario {

@@ -94,6 +94,7 @@ pub fn scenario(s: &Scenario) -> Vec<FieldError> {
     let t = &s.time;
     c.half_open("time.step_fraction", t.step_fraction, 0.0, 1.0);
     c.positive("time.duration", t.duration);
+    c.non_negative("time.relax_time", t.relax_time);
     c.positive("time.save_interval", t.save_interval);
     if t.save_interval.is_finite() && t.duration.is_finite() && t.save_interval > t.duration {
         c.push(
@@ -392,9 +393,36 @@ pub fn scenario(s: &Scenario) -> Vec<FieldError> {
             );
         }
     }
-    c.half_open(
+    if let Some(b) = &s.output.slab {
+        for (k, axis) in ["x", "y", "z"].iter().enumerate() {
+            if !(b.min[k].is_finite() && b.max[k].is_finite() && b.min[k] < b.max[k]) {
+                c.push(
+                    format!("output.slab.max[{k}]"),
+                    b.max[k],
+                    format!(
+                        "a finite value above output.slab.min[{k}] = {} m ({axis})",
+                        b.min[k]
+                    ),
+                );
+            }
+        }
+        if s.output.pictures.is_empty() {
+            c.push(
+                "output.pictures",
+                "[]",
+                "at least one time: the slab is exported at the picture times",
+            );
+        }
+    }
+    c.open(
         "safety.max_overlap_fraction",
         s.safety.max_overlap_fraction,
+        0.0,
+        2.0,
+    );
+    c.half_open(
+        "safety.max_geometry_overlap_fraction",
+        s.safety.max_geometry_overlap_fraction,
         0.0,
         1.0,
     );

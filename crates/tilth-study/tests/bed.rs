@@ -1,33 +1,60 @@
-//! The soil bed: a small bin filled, settled and trimmed reaches a random packing, is
-//! reproducible for a seed, and survives a save/load round trip bit for bit.
+//! The soil bed: a small bin filled, settled and trimmed reaches a random packing, hits the
+//! target bulk density when the settle friction is calibrated, refuses a target out of reach of
+//! settling, is reproducible for a seed, and survives a save/load round trip bit for bit.
 
-use tilth_study::bed::{self, Bed};
+use tilth_study::bed::{self, Bed, BedError, SettleFriction, DENSITY_TOLERANCE};
 use tilth_study::shipped::shipped;
 use tilth_study::Scenario;
 
-/// The drop scenario turned into a small bed: 100 × 100 mm bin, 40 mm of 4 mm soil particles.
-fn small_bed_scenario(seed: u64) -> Scenario {
+/// The drop scenario turned into a small bed: `lx` × `ly` bin 60 mm high, 40 mm of 4 mm soil
+/// particles (1850 kg/m³) at the target bulk density `rho_b` (kg/m³).
+fn bed_scenario(seed: u64, lx: f64, ly: f64, rho_b: f64) -> Scenario {
+    bed_scenario_in(seed, lx, ly, rho_b, "")
+}
+
+/// As [`bed_scenario`], with extra `[bin]` lines (e.g. periodic axes).
+fn bed_scenario_in(seed: u64, lx: f64, ly: f64, rho_b: f64, bin_extra: &str) -> Scenario {
     let text = shipped("drop")
         .unwrap()
-        .replace("size = [0.05, 0.05, 0.05]", "size = [0.1, 0.1, 0.06]")
+        .replace(
+            "material = \"steel\"\n\n[[particles]]",
+            &format!("material = \"steel\"\n{bin_extra}\n[[particles]]"),
+        )
+        .replace(
+            "size = [0.05, 0.05, 0.05]",
+            &format!("size = [{lx}, {ly}, 0.06]"),
+        )
         .replace("seed = 1", &format!("seed = {seed}"))
         .replace(
             "[[particles]]\nposition = [0.025, 0.025, 0.03]\nradius = 0.004\nmaterial = \"soil\"\n",
-            "[bed]\nmaterial = \"soil\"\nradius = 0.004\nbulk_density = 1150.0\nheight = 0.04\nsettle_time = 0.3\n",
+            &format!(
+                "[bed]\nmaterial = \"soil\"\nradius = 0.004\nbulk_density = {rho_b:?}\n\
+                 height = 0.04\nsettle_time = 0.3\n"
+            ),
         );
     Scenario::from_toml_str(&text, "small-bed").unwrap()
+}
+
+/// 100 × 100 mm bin: small enough that the calibration trials are made in the bin itself.
+fn small_bed_scenario(seed: u64) -> Scenario {
+    bed_scenario(seed, 0.1, 0.1, 1150.0)
+}
+
+fn relative_error(b: &Bed) -> f64 {
+    b.report.bulk_density / b.report.target_bulk_density - 1.0
 }
 
 #[test]
 fn settled_bed_is_a_random_packing_trimmed_to_height() {
     let s = small_bed_scenario(7);
-    let bed = bed::make(&s, bed::DEFAULT_SETTLE_FRICTION).unwrap();
+    let bed = bed::make(&s, SettleFriction::Fixed(0.0)).unwrap();
     let r = &bed.report;
     eprintln!("{r:?}");
     // A poured pack of frictionless spheres in a small walled box: between random loose packing
-    // (0.55) and random close packing (0.64); walls lower it a little.
+    // (0.55) and a little above random close packing (0.64: the soft particles, G = 1 MPa,
+    // overlap under the overburden); walls lower it a little.
     assert!(
-        r.solid_fraction > 0.50 && r.solid_fraction < 0.645,
+        r.solid_fraction > 0.55 && r.solid_fraction < 0.66,
         "{}",
         r.solid_fraction
     );
@@ -42,13 +69,121 @@ fn settled_bed_is_a_random_packing_trimmed_to_height() {
         .zip(&bed.radii)
         .all(|(p, rad)| p[2] >= rad * 0.9));
     assert_eq!(bed.positions.len(), r.particles);
+    assert_eq!(r.settle_friction, 0.0);
+    assert!(!r.calibrated);
+}
+
+/// 100 × 100 mm bin periodic in x and y (no side walls to loosen the pack), target `rho_b`.
+fn periodic_bed_scenario(seed: u64, rho_b: f64) -> Scenario {
+    bed_scenario_in(seed, 0.1, 0.1, rho_b, "periodic = [\"x\", \"y\"]\n")
+}
+
+/// Calibrated beds at two targets 4.4 % apart both land within the tolerance (no single settle
+/// friction could do both), the looser one with the larger friction, and the frictionless bed
+/// misses the looser target.
+#[test]
+fn calibrated_bed_hits_two_targets() {
+    let mut mus = Vec::new();
+    for rho_b in [1150.0, 1100.0] {
+        let s = periodic_bed_scenario(5, rho_b);
+        assert!(
+            bed::trial_column(&s).is_none(),
+            "the bin itself is the trial"
+        );
+        let b = bed::make(&s, SettleFriction::Auto).unwrap();
+        let r = &b.report;
+        eprintln!("{rho_b}: {r:?}");
+        assert!(
+            relative_error(&b).abs() <= DENSITY_TOLERANCE,
+            "target {rho_b}: achieved {} kg/m³",
+            r.bulk_density
+        );
+        assert!(r.calibrated && r.warnings.is_empty());
+        assert!(r
+            .trials
+            .iter()
+            .any(|t| t.settle_friction == r.settle_friction));
+        assert!(
+            r.trials.len() >= 2,
+            "a calibration tries more than one friction"
+        );
+        mus.push(r.settle_friction);
+    }
+    assert!(mus[1] > mus[0], "looser target, more friction: {mus:?}");
+    let frictionless = bed::make(&periodic_bed_scenario(5, 1100.0), 0.0).unwrap();
+    assert!(
+        relative_error(&frictionless) > DENSITY_TOLERANCE,
+        "frictionless settling is denser than 1100 kg/m³: {}",
+        frictionless.report.bulk_density
+    );
+    assert_eq!(frictionless.report.warnings.len(), 1);
+    assert!(frictionless.report.warnings[0].contains("bed.bulk_density"));
+}
+
+/// A bin long enough that the friction is calibrated on a trial column (periodic in x, walled
+/// in y at the width with the bin's wall area per floor area) and applied to the bin.
+#[test]
+fn trial_column_calibration_carries_over_to_the_bin() {
+    let s = bed_scenario(2, 0.4, 0.08, 1120.0);
+    let t = bed::trial_column(&s).expect("a trial column");
+    // κ = 2/0.4 + 2/0.08 = 30 m⁻¹ → w = 2/κ = 66.7 mm; 12 diameters = 96 mm along x
+    assert!(
+        (t.bin.size[1] - 2.0 / 30.0).abs() < 1e-12,
+        "{:?}",
+        t.bin.size
+    );
+    assert!((t.bin.size[0] - 0.096).abs() < 1e-12);
+    assert_eq!(t.bin.periodic, vec!["x".to_string()]);
+    let b = bed::make(&s, SettleFriction::Auto).unwrap();
+    let r = &b.report;
+    eprintln!("{r:?}");
+    assert!(
+        relative_error(&b).abs() <= DENSITY_TOLERANCE,
+        "achieved {}",
+        r.bulk_density
+    );
+    assert_eq!(r.trial_bin, Some(t.bin.size));
+    assert!(r.trials.iter().any(|t| t.kind == "trial"));
+    assert_eq!(r.trials.last().unwrap().kind, "bin");
+    assert_eq!(b.bin, [0.4, 0.08, 0.06]);
+}
+
+/// φ = 1400/1850 = 0.76 is above random close packing: the error names `bed.bulk_density` and
+/// the range settling gives, which lies below the target; validation refuses it too.
+#[test]
+fn unreachable_target_is_an_error_naming_the_field_and_range() {
+    let mut s = small_bed_scenario(1);
+    s.bed.as_mut().unwrap().bulk_density = 1400.0;
+    match bed::make(&s, SettleFriction::Auto) {
+        Err(e @ BedError::Unreachable { lo, hi, .. }) => {
+            let msg = e.to_string();
+            eprintln!("{msg}");
+            assert!(msg.contains("bed.bulk_density"), "{msg}");
+            assert!(msg.contains("lid"), "{msg}");
+            assert!(
+                lo < hi && hi < 1400.0 / (1.0 + DENSITY_TOLERANCE),
+                "{lo} {hi}"
+            );
+            // the range is that of random packings of spheres
+            assert!(lo > 0.5 * 1850.0 && hi < 0.67 * 1850.0, "{lo} {hi}");
+        }
+        other => panic!("expected Unreachable, got {other:?}"),
+    }
+    let text = shipped("drop").unwrap().replace(
+        "[[particles]]\nposition = [0.025, 0.025, 0.03]\nradius = 0.004\nmaterial = \"soil\"\n",
+        "[bed]\nmaterial = \"soil\"\nradius = 0.004\nbulk_density = 1400.0\nheight = 0.04\n",
+    );
+    let e = Scenario::from_toml_str(&text, "dense")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("bed.bulk_density"), "{e}");
 }
 
 #[test]
 fn same_seed_same_bed_and_exact_round_trip() {
-    let s = small_bed_scenario(3);
-    let a = bed::make(&s, 0.0).unwrap();
-    let b = bed::make(&s, 0.0).unwrap();
+    let s = bed_scenario(3, 0.1, 0.1, 1100.0);
+    let a = bed::make(&s, SettleFriction::Auto).unwrap();
+    let b = bed::make(&s, SettleFriction::Auto).unwrap();
     assert_eq!(a.report, b.report);
     assert_eq!(a.positions, b.positions);
     assert_eq!(a, b);
@@ -61,4 +196,25 @@ fn same_seed_same_bed_and_exact_round_trip() {
     std::fs::remove_dir_all(&dir).unwrap();
     let other = bed::make(&small_bed_scenario(4), 0.0).unwrap();
     assert_ne!(a.positions, other.positions);
+}
+
+/// A bed saved before the settle friction and the calibration were recorded still loads, as
+/// settled frictionless and not calibrated.
+#[test]
+fn bed_saved_without_calibration_fields_loads() {
+    let old = r#"{"version":1,"material":"soil","bin":[0.1,0.1,0.06],"periodic":[false,false,false],
+        "positions":[[0.05,0.05,0.004]],"radii":[0.004],
+        "report":{"particles":1,"height_m":0.04,"target_bulk_density":1150.0,
+        "bulk_density":1.2,"solid_fraction":0.0007,"coordination_number":0.0,
+        "settle_time_s":0.3,"settle_steps":10,"seed":1}}"#;
+    let dir = std::env::temp_dir().join(format!("tilth-oldbed-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("old.json");
+    std::fs::write(&path, old).unwrap();
+    let b = Bed::load(&path).unwrap();
+    std::fs::remove_dir_all(&dir).unwrap();
+    assert_eq!(b.positions, vec![[0.05, 0.05, 0.004]]);
+    assert_eq!(b.report.settle_friction, 0.0);
+    assert!(!b.report.calibrated && b.report.trials.is_empty() && b.report.warnings.is_empty());
+    assert_eq!(b.report.trial_bin, None);
 }

@@ -13,7 +13,8 @@ impl Observer for Quiet {
     fn progress(&mut self, _: &Progress) {}
 }
 
-/// A tiny bed (60 × 60 mm, 24 mm deep) with one extra sphere dropped onto it.
+/// A tiny bed (60 × 60 mm, 24 mm deep; 1000 kg/m³, as dense as settling gets in so narrow a
+/// bin) with one extra sphere dropped onto it.
 fn tiny() -> Scenario {
     let text = shipped("drop")
         .unwrap()
@@ -23,7 +24,7 @@ fn tiny() -> Scenario {
         .replace("position = [0.025, 0.025, 0.03]", "position = [0.03, 0.03, 0.045]")
         .replace(
             "[zones]\nlayout = \"none\"",
-            "[bed]\nmaterial = \"soil\"\nradius = 0.004\nbulk_density = 1150.0\nheight = 0.024\nsettle_time = 0.15\n\n[zones]\nlayout = \"paper\"",
+            "[bed]\nmaterial = \"soil\"\nradius = 0.004\nbulk_density = 1000.0\nheight = 0.024\nsettle_time = 0.15\n\n[zones]\nlayout = \"paper\"",
         );
     Scenario::from_toml_str(&text, "tiny").unwrap()
 }

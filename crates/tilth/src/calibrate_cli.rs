@@ -2,6 +2,9 @@
 //! `run` executes (locally, or submits Slurm job arrays), `plan` prints the stages and their
 //! cost, `status` shows every run, `run-one` runs (or retries) one run (also the Slurm array
 //! task), `gather` moves a Slurm campaign to its next stage, `report` rewrites the report.
+//! `tilth calibrate CAMPAIGN.toml` without a sub-command is `tilth calibrate run CAMPAIGN.toml`
+//! (SPEC §1 item 3). `run` and `gather` hold the campaign directory's lock (`campaign.lock`);
+//! `run-one` holds only its run's lock (`run.lock`), so that Slurm array tasks run at once.
 //! All the work is done by `tilth_campaign`; this file parses flags and maps errors to exit
 //! codes (2 for bad input).
 
@@ -13,9 +16,19 @@ use tilth_campaign::{
 };
 
 #[derive(clap::Args)]
+#[command(
+    args_conflicts_with_subcommands = true,
+    arg_required_else_help = true,
+    after_help = "`tilth calibrate CAMPAIGN.toml [OPTIONS]` is `tilth calibrate run CAMPAIGN.toml [OPTIONS]`."
+)]
 pub struct CalibrateArgs {
     #[command(subcommand)]
-    command: CalibrateCommand,
+    command: Option<CalibrateCommand>,
+    /// Campaign file (TOML), or a campaign directory to resume: the same as
+    /// `tilth calibrate run CAMPAIGN`.
+    campaign: Option<PathBuf>,
+    #[command(flatten)]
+    run: RunOpts,
 }
 
 #[derive(clap::Subcommand)]
@@ -23,6 +36,14 @@ enum CalibrateCommand {
     /// Run a campaign (or resume it): screening, response surface, verification, report.
     Run(RunArgs),
     /// Print the stages, the runs and a cost estimate; --dry-run also writes the screening runs.
+    ///
+    /// Cost per run = particle-steps per run / particle-steps per second of one run; the
+    /// campaign's time divides by the runs at a time (executor.parallel). The speed is the first
+    /// of: --speed; the median particle_steps_per_s of the finished runs already in the campaign
+    /// directory (measured: same scenario, machine and threads); [estimate] particle_steps_per_s
+    /// of the campaign file; a summary.json beside the base scenario. The particle-steps per
+    /// run: the median particles × steps of the campaign directory's finished runs; [estimate]
+    /// particle_steps_per_run; that summary.json.
     Plan(PlanArgs),
     /// Show every stage and run of a campaign directory.
     Status(StatusArgs),
@@ -38,6 +59,12 @@ enum CalibrateCommand {
 struct RunArgs {
     /// Campaign file (TOML), or a campaign directory to resume.
     campaign: PathBuf,
+    #[command(flatten)]
+    opts: RunOpts,
+}
+
+#[derive(clap::Args)]
+struct RunOpts {
     /// Campaign directory (default: next to the campaign file, `<name>-campaign`).
     #[arg(long)]
     dir: Option<PathBuf>,
@@ -62,9 +89,14 @@ struct PlanArgs {
     /// Write the campaign directory and the screening runs' scenarios, run nothing.
     #[arg(long)]
     dry_run: bool,
-    /// Campaign directory for --dry-run (default: `<name>-campaign` next to the file).
+    /// Campaign directory: read for measured numbers, written by --dry-run (default:
+    /// `<name>-campaign` next to the file).
     #[arg(long)]
     dir: Option<PathBuf>,
+    /// Measured speed of one run, particle-steps per second (e.g. from `tilth bench` or an
+    /// earlier run's summary.json); used before every other source.
+    #[arg(long, value_name = "PARTICLE_STEPS_PER_S")]
+    speed: Option<f64>,
 }
 
 #[derive(clap::Args)]
@@ -231,42 +263,68 @@ fn report_outcome(c: &Campaign, o: Outcome, json: bool) -> anyhow::Result<()> {
     }
 }
 
+/// `tilth calibrate run` (and `tilth calibrate CAMPAIGN`).
+fn run_cmd(campaign: &Path, a: &RunOpts) -> anyhow::Result<()> {
+    let json = check_format(&a.format)?;
+    let c = open_or_create(campaign, a.dir.as_ref())?;
+    let _lock = c.lock("tilth calibrate run").map_err(map)?;
+    let opts = AdvanceOptions {
+        max_runs: a.max_runs,
+        retry_failed: a.retry_failed,
+    };
+    let o = if c.cfg.executor.kind == "slurm" {
+        let mut ex = slurm(&c, !a.print)?;
+        c.advance(Some(&mut ex as &mut dyn Executor), &opts)
+    } else {
+        let mut ex = LocalExecutor::from_spec(&c.cfg.executor, exe()?);
+        c.advance(Some(&mut ex as &mut dyn Executor), &opts)
+    }
+    .map_err(map)?;
+    report_outcome(&c, o, json)
+}
+
 /// Entry point of `tilth calibrate`.
 pub fn run(args: CalibrateArgs) -> anyhow::Result<()> {
-    match args.command {
-        CalibrateCommand::Run(a) => {
-            let json = check_format(&a.format)?;
-            let c = open_or_create(&a.campaign, a.dir.as_ref())?;
-            let opts = AdvanceOptions {
-                max_runs: a.max_runs,
-                retry_failed: a.retry_failed,
-            };
-            let o = if c.cfg.executor.kind == "slurm" {
-                let mut ex = slurm(&c, !a.print)?;
-                c.advance(Some(&mut ex as &mut dyn Executor), &opts)
-            } else {
-                let mut ex = LocalExecutor::from_spec(&c.cfg.executor, exe()?);
-                c.advance(Some(&mut ex as &mut dyn Executor), &opts)
-            }
-            .map_err(map)?;
-            report_outcome(&c, o, json)
-        }
+    let Some(command) = args.command else {
+        return match &args.campaign {
+            Some(campaign) => run_cmd(campaign, &args.run),
+            None => Err(crate::error::input(
+                "tilth calibrate: give a campaign file (`tilth calibrate CAMPAIGN.toml`) or a \
+                 sub-command (see `tilth calibrate --help`)",
+            )),
+        };
+    };
+    match command {
+        CalibrateCommand::Run(a) => run_cmd(&a.campaign, &a.opts),
         CalibrateCommand::Plan(a) => {
             let cfg = tilth_campaign::CampaignConfig::load(&a.campaign).map_err(map)?;
-            print!(
-                "{}",
-                tilth_campaign::plan::plan_text(&cfg, &a.campaign).map_err(map)?
-            );
+            if let Some(v) = a.speed {
+                if !(v.is_finite() && v > 0.0) {
+                    return Err(crate::error::input(format!(
+                        "--speed = {v} is invalid: particle-steps per second, a finite number > 0"
+                    )));
+                }
+            }
+            let dir = a.dir.clone().unwrap_or_else(|| default_dir(&a.campaign));
+            let inputs = tilth_campaign::plan::CostInputs {
+                speed: a.speed,
+                campaign_dir: Some(dir.clone()),
+            };
+            let text =
+                tilth_campaign::plan::plan_text_with(&cfg, &a.campaign, &inputs).map_err(map)?;
             if a.dry_run {
-                let dir = a.dir.clone().unwrap_or_else(|| default_dir(&a.campaign));
                 let c = Campaign::create(&a.campaign, &dir).map_err(map)?;
+                let _lock = c.lock("tilth calibrate plan --dry-run").map_err(map)?;
                 let (_, plan) = c.screening_plan().map_err(map)?;
                 c.prepare(&plan).map_err(map)?;
+                print!("{text}");
                 println!(
                     "\nDry run: wrote {} screening scenarios under {}",
                     plan.runs.len(),
                     c.dir.join("runs").display()
                 );
+            } else {
+                print!("{text}");
             }
             Ok(())
         }
@@ -304,6 +362,9 @@ pub fn run(args: CalibrateArgs) -> anyhow::Result<()> {
                                 println!("  FAILED {}: {reason} (log {})", r.name, log.display());
                             }
                         }
+                    }
+                    if let Some(h) = c.lock_holder() {
+                        println!("in use by {h}");
                     }
                     if let Some(r) = c.result().map_err(map)? {
                         println!("{}", r.conclusion);
@@ -356,6 +417,7 @@ pub fn run(args: CalibrateArgs) -> anyhow::Result<()> {
         CalibrateCommand::Gather(a) => {
             let json = check_format(&a.format)?;
             let c = Campaign::open(&a.dir).map_err(map)?;
+            let _lock = c.lock("tilth calibrate gather").map_err(map)?;
             let o = if c.cfg.executor.kind == "slurm" {
                 let mut ex = slurm(&c, a.submit)?;
                 c.advance(

@@ -12,7 +12,7 @@ use tilth_study::Scenario;
 use crate::error::{input, SimulationStopped};
 
 /// Name of the built-in scenario `tilth run` uses without an argument.
-pub const DEFAULT_SCENARIO: &str = "drop";
+pub const DEFAULT_SCENARIO: &str = "default";
 
 #[derive(clap::Args)]
 pub struct RunArgs {
@@ -48,9 +48,10 @@ enum BedCommand {
         /// Output file.
         #[arg(long, default_value = "bed.json")]
         out: PathBuf,
-        /// Friction between particles while settling (packing law).
-        #[arg(long, default_value_t = bed::DEFAULT_SETTLE_FRICTION)]
-        settle_friction: f64,
+        /// Sliding friction between particles while settling (packing law), ≥ 0. Default:
+        /// calibrated on trial columns so that the bed reaches `bed.bulk_density`.
+        #[arg(long)]
+        settle_friction: Option<f64>,
     },
 }
 
@@ -158,7 +159,7 @@ pub fn run_cmd(args: RunArgs) -> anyhow::Result<()> {
             Ok(())
         }
         Err(RunError::Stopped(d)) => Err(anyhow::Error::new(SimulationStopped(format!(
-            "{d}\n(summary and last checkpoint in {})",
+            "{d}\n(summary, the state it stopped in (stopped_checkpoint.json) and the last good checkpoint in {})",
             out.display()
         )))),
         Err(e @ RunError::Invalid(_)) | Err(e @ RunError::Engine(_)) => Err(input(e.to_string())),
@@ -174,27 +175,49 @@ pub fn bed_cmd(args: BedArgs) -> anyhow::Result<()> {
             settle_friction,
         } => {
             let s = load_scenario(&scenario)?;
-            if !(settle_friction.is_finite() && settle_friction >= 0.0) {
-                return Err(input(format!(
-                    "--settle-friction = {settle_friction}: allowed >= 0"
-                )));
-            }
-            let b = bed::make(&s, settle_friction).map_err(|e| input(e.to_string()))?;
+            let friction = match settle_friction {
+                Some(mu) if !(mu.is_finite() && mu >= 0.0) => {
+                    return Err(input(format!("--settle-friction = {mu}: allowed >= 0")));
+                }
+                Some(mu) => bed::SettleFriction::Fixed(mu),
+                None => bed::SettleFriction::Auto,
+            };
+            let b = bed::make(&s, friction).map_err(|e| input(e.to_string()))?;
             b.save(&out)?;
             let r = &b.report;
+            if let Some(t) = r.trial_bin {
+                println!(
+                    "settle friction calibrated on a trial column {} × {} × {} m",
+                    t[0], t[1], t[2]
+                );
+            }
+            for t in &r.trials {
+                println!(
+                    "  {:<5} settle friction {:.4}: {} particles, bulk density {:.1} kg/m³, \
+                     solid fraction {:.4}",
+                    t.kind, t.settle_friction, t.particles, t.bulk_density, t.solid_fraction
+                );
+            }
             println!(
-                "bed: {} particles, height {} m, bulk density {:.1} kg/m³ (target {:.1}), solid \
-                 fraction {:.4}, coordination number {:.2}, settled {:.3} s in {} steps → {}",
+                "bed: {} particles, height {} m, bulk density {:.1} kg/m³ (target {:.1}, {:+.2} %), \
+                 solid fraction {:.4}, coordination number {:.2}, settle friction {:.4} ({}), \
+                 settled {:.3} s in {} steps → {}",
                 r.particles,
                 r.height_m,
                 r.bulk_density,
                 r.target_bulk_density,
+                100.0 * (r.bulk_density / r.target_bulk_density - 1.0),
                 r.solid_fraction,
                 r.coordination_number,
+                r.settle_friction,
+                if r.calibrated { "calibrated" } else { "given" },
                 r.settle_time_s,
                 r.settle_steps,
                 out.display()
             );
+            for w in &r.warnings {
+                eprintln!("warning: {w}");
+            }
             Ok(())
         }
     }

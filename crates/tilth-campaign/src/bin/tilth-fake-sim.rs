@@ -1,7 +1,8 @@
 //! `tilth-fake-sim` — a TEST DOUBLE of `tilth run` (see `tilth_campaign::fake_sim`): writes a
 //! summary with the paper's Eq. (6) response plus seeded noise. Not a simulation.
 //!
-//! Usage: `tilth-fake-sim RUN_DIR` or `tilth-fake-sim run RUN_DIR/scenario.toml --out RUN_DIR`;
+//! Usage: `tilth-fake-sim RUN_DIR [--resume]` or
+//! `tilth-fake-sim run RUN_DIR/scenario.toml --out RUN_DIR [--resume]`;
 //! and, standing in for `tilth calibrate run-one` in Slurm array tasks (the real-Slurm test),
 //! `tilth-fake-sim calibrate run-one CAMPAIGN_DIR --stage STAGE --index I`.
 
@@ -45,8 +46,9 @@ fn main() {
             Some(i) => args.get(i + 1).cloned(),
             None => args.first().cloned(),
         };
+        let resume = args.iter().any(|a| a == "--resume");
         match dir {
-            Some(d) => tilth_campaign::fake_sim::simulate(Path::new(&d)),
+            Some(d) => tilth_campaign::fake_sim::simulate_with(Path::new(&d), resume),
             None => Err("usage: tilth-fake-sim RUN_DIR".into()),
         }
     };

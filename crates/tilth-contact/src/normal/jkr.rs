@@ -78,6 +78,33 @@ impl Jkr {
         self.dc_coeff * r_star.cbrt()
     }
 
+    /// Slope dF/dδ (N/m) of the stable branch just inside the cut-off, δ → −δc⁺:
+    /// (dF/da)/(dδ/da) with dF/da = 4E*a²/R* − 6√(πγE*)√a and dδ/da = 2a/R* − ½√(4πγ/(E*a)),
+    /// at the stable root a(−δc). It is negative (the attraction grows as the pair closes) and
+    /// large: that root lies just past the turning point of δ(a), where dδ/da → 0. `None` for
+    /// γ = 0 (no cut-off).
+    pub fn cutoff_stiffness(&self, r_star: f64) -> Option<f64> {
+        if self.surface_energy <= 0.0 {
+            return None;
+        }
+        let x = self.sqrt_contact_radius(-self.critical_separation(r_star), r_star);
+        let a = x * x;
+        let df_da = 4.0 * self.e_star * a * a / r_star - 1.5 * self.adhesion_coeff * x;
+        let dd_da = 2.0 * a / r_star - 0.5 * self.sqrt_4pi_gamma_over_e / x;
+        Some(df_da / dd_da)
+    }
+
+    /// The snap-in time scale τ = √(m* / |dF/dδ|) (s) at the cut-off (see
+    /// [`Jkr::cutoff_stiffness`]) for a pair of equivalent mass `m_star` (kg): the e-folding
+    /// time of the separation while a pair snaps together. The Rayleigh step does not see it;
+    /// for the paper's soil (G = 1 MPa, R = 4 mm, γ = 50–100 J/m²) τ ≈ 0.16–0.18 Δt_R, and an
+    /// explicit step must stay well below τ (at 0.6 τ a cohesive bed gains energy, at 0.3 τ it
+    /// does not). `None` for γ = 0.
+    pub fn snap_time(&self, r_star: f64, m_star: f64) -> Option<f64> {
+        self.cutoff_stiffness(r_star)
+            .map(|k| (m_star / k.abs()).sqrt())
+    }
+
     /// Overlap δ(a) = a²/R* − √(4πγa/E*) (m) for contact radius `a` (m).
     #[inline]
     pub fn overlap(&self, a: f64, r_star: f64) -> f64 {
