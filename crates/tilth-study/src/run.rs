@@ -146,7 +146,8 @@ fn plan(s: &Scenario, world: &mut World) -> Result<Plan, RunError> {
     let domain_top = world.config().domain.hi.z;
     let view = (
         (0.0, s.bin.size[0]),
-        (0.0, domain_top.min(s.bin.size[2] * 3.0).max(s.bin.size[2])),
+        // tall enough for a tiller lifted out of the bed with the soil on it
+        (0.0, domain_top.min(s.bin.size[2] * 5.0).max(s.bin.size[2])),
     );
     let zones = match s.zones.layout.as_str() {
         "paper" => {
@@ -505,8 +506,9 @@ pub fn run(s: &Scenario, opts: &RunOptions, obs: &mut dyn Observer) -> Result<Su
         state = file.state;
         let t = world.time();
         let mut p = plan(s, &mut world)?;
-        let dt = p.dt;
-        p.pictures.retain(|&tp| tp > t + 0.5 * dt);
+        // the pictures of the saves up to t are drawn (each at the save nearest its time)
+        let half_save = 0.5 * state.save_every as f64 * p.dt;
+        p.pictures.retain(|&tp| tp > t + half_save);
         series = TimeSeries::resume(dir.join("timeseries.csv"), &columns(&p), t)?;
         frames = if s.output.vtk {
             Some(FrameSet::resume(dir, t)?)
@@ -620,12 +622,12 @@ fn run_loop(
                 adhered_mass_kg: r.adhered_mass,
                 wall_s: state.wall_before_s + started.elapsed().as_secs_f64(),
             });
-            // pictures due at or before this save time (drawn at the first save at or after)
+            // pictures at the save time nearest to each requested time
             let now = world.time();
             while plan
                 .pictures
                 .first()
-                .is_some_and(|&tp| tp <= now + 0.5 * plan.dt)
+                .is_some_and(|&tp| tp <= now + 0.5 * state.save_every as f64 * plan.dt)
             {
                 plan.pictures.remove(0);
                 let pics = dir.join("pictures");
