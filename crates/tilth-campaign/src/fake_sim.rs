@@ -125,7 +125,9 @@ pub fn simulate_with(dir: &Path, resume: bool) -> Result<(), String> {
             .append(true)
             .open(c.join("invocations.log"))
         {
-            let _ = writeln!(f, "{name}{}", if resume { " resumed" } else { "" });
+            // one write(2) per line: with O_APPEND, concurrent runs' lines do not interleave
+            let line = format!("{name}{}\n", if resume { " resumed" } else { "" });
+            let _ = f.write_all(line.as_bytes());
         }
         if listed(Some(c), "fake-fail.txt", &name) {
             return Err(format!("fake failure of {name} (listed in fake-fail.txt)"));

@@ -66,6 +66,26 @@ fn median(mut v: Vec<f64>) -> Option<f64> {
     })
 }
 
+/// What a run's `summary.json` says of its cost.
+struct SummaryCost {
+    /// particles × steps.
+    per_run: Option<f64>,
+    /// particle-steps per second.
+    speed: Option<f64>,
+    finished: bool,
+}
+
+/// The cost numbers of the summary at `path`; `None` when it cannot be read as JSON.
+fn summary_cost(path: &Path) -> Option<SummaryCost> {
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(path).ok()?).ok()?;
+    let f = |k: &str| v.get(k).and_then(serde_json::Value::as_f64);
+    Some(SummaryCost {
+        per_run: f("particles").zip(f("steps")).map(|(p, s)| p * s),
+        speed: f("particle_steps_per_s"),
+        finished: v.get("finished") == Some(&serde_json::Value::Bool(true)),
+    })
+}
+
 /// Medians of (particles × steps, particle-steps/s) over the finished runs under
 /// `dir/runs/*/summary.json`, and how many runs gave them.
 pub fn measured_in_campaign(dir: &Path) -> (Option<f64>, Option<f64>, usize) {
@@ -76,24 +96,20 @@ pub fn measured_in_campaign(dir: &Path) -> (Option<f64>, Option<f64>, usize) {
         return (None, None, 0);
     };
     for e in entries.flatten() {
-        let Some(v) = std::fs::read_to_string(e.path().join(crate::rundir::SUMMARY))
-            .ok()
-            .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
-        else {
+        let Some(c) = summary_cost(&e.path().join(crate::rundir::SUMMARY)) else {
             continue;
         };
-        if v.get("finished") != Some(&serde_json::Value::Bool(true)) {
+        if !c.finished {
             continue;
         }
-        let f = |k: &str| v.get(k).and_then(serde_json::Value::as_f64);
         let mut used = false;
-        if let Some(ps) = f("particles").zip(f("steps")).map(|(p, s)| p * s) {
+        if let Some(ps) = c.per_run {
             if ps > 0.0 {
                 per_run.push(ps);
                 used = true;
             }
         }
-        if let Some(sp) = f("particle_steps_per_s").filter(|v| v.is_finite() && *v > 0.0) {
+        if let Some(sp) = c.speed.filter(|v| v.is_finite() && *v > 0.0) {
             speed.push(sp);
             used = true;
         }
@@ -139,21 +155,13 @@ pub fn cost_with(cfg: &CampaignConfig, campaign_file: &Path, inputs: &CostInputs
             .unwrap_or(Path::new("."))
             .join(&cfg.base_scenario);
         let summary = base.parent().unwrap_or(Path::new(".")).join("summary.json");
-        if let Some(v) = std::fs::read_to_string(&summary)
-            .ok()
-            .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
-        {
-            let f = |k: &str| v.get(k).and_then(serde_json::Value::as_f64);
+        if let Some(c) = summary_cost(&summary) {
             let src = summary.display().to_string();
             if per_run.is_none() {
-                per_run = f("particles")
-                    .zip(f("steps"))
-                    .map(|(p, s)| (p * s, src.clone()));
+                per_run = c.per_run.map(|v| (v, src.clone()));
             }
             if speed.is_none() {
-                speed = f("particle_steps_per_s")
-                    .filter(|v| *v > 0.0)
-                    .map(|v| (v, src));
+                speed = c.speed.filter(|v| *v > 0.0).map(|v| (v, src));
             }
         }
     }

@@ -11,14 +11,10 @@ use tilth_campaign::{
     SlurmExecutor,
 };
 
-const FAKE: &str = env!("CARGO_BIN_EXE_tilth-fake-sim");
+mod common;
+use common::{factor_tables, tmp, PAPER_FACTORS};
 
-fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("tilth-campaign-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
+const FAKE: &str = env!("CARGO_BIN_EXE_tilth-fake-sim");
 
 /// The paper's eight factors (Table 2), target 3.23205 kg (§3.1.4).
 fn campaign_toml(extra: &str) -> String {
@@ -26,26 +22,7 @@ fn campaign_toml(extra: &str) -> String {
         "name = \"paper-fake\"\nbase_scenario = \"base.toml\"\nresponse = \"adhered_mass_kg\"\ntarget = 3.23205\n\
          candidates = 3\ntolerance = 0.02\n{extra}\n"
     );
-    let f = [
-        ("A", "interactions.soil-soil.restitution", 0.1, 0.8),
-        ("B", "interactions.soil-soil.static_friction", 0.01, 1.0),
-        ("C", "interactions.soil-soil.rolling_friction", 0.01, 0.41),
-        ("D", "interactions.soil-steel.restitution", 0.05, 0.7),
-        ("E", "interactions.soil-steel.static_friction", 0.1, 1.1),
-        ("F", "interactions.soil-steel.rolling_friction", 0.05, 0.45),
-        ("G", "interactions.soil-soil.surface_energy", 50.0, 100.0),
-        (
-            "H",
-            "interactions.soil-steel.cohesion_energy_density",
-            4e5,
-            6e5,
-        ),
-    ];
-    for (n, p, lo, hi) in f {
-        s += &format!(
-            "\n[[factors]]\nname = \"{n}\"\npath = \"{p}\"\nlow = {lo:?}\nhigh = {hi:?}\n"
-        );
-    }
+    s += &factor_tables(&PAPER_FACTORS);
     s
 }
 

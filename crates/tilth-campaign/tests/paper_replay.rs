@@ -8,6 +8,9 @@
 use std::path::{Path, PathBuf};
 use tilth_campaign::{AdvanceOptions, Campaign, InProcessExecutor, Outcome};
 
+mod common;
+use common::{factor_tables, tmp, PAPER_FACTORS};
+
 /// Paper Table 3, soil adhesion mass Q (kg), runs 1–12.
 const TABLE3: [f64; 12] = [
     3.08929, 3.16071, 2.57697, 4.26519, 1.89305, 4.80082, 3.28965, 3.44142, 3.81288, 3.45382,
@@ -35,9 +38,7 @@ fn replay(dir: &Path) -> Result<(), String> {
 
 #[test]
 fn the_papers_tables_replayed_give_the_papers_conclusions() {
-    let d = std::env::temp_dir().join(format!("tilth-campaign-replay-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
+    let d = tmp("replay");
     std::fs::copy(
         concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/base.toml"),
         d.join("base.toml"),
@@ -46,24 +47,7 @@ fn the_papers_tables_replayed_give_the_papers_conclusions() {
     let mut text = String::from(
         "name = \"paper\"\nbase_scenario = \"base.toml\"\ntarget = 3.23205\ncandidates = 2\ntolerance = 0.05\n",
     );
-    for (n, p, lo, hi) in [
-        ("A", "interactions.soil-soil.restitution", 0.1, 0.8),
-        ("B", "interactions.soil-soil.static_friction", 0.01, 1.0),
-        ("C", "interactions.soil-soil.rolling_friction", 0.01, 0.41),
-        ("D", "interactions.soil-steel.restitution", 0.05, 0.7),
-        ("E", "interactions.soil-steel.static_friction", 0.1, 1.1),
-        ("F", "interactions.soil-steel.rolling_friction", 0.05, 0.45),
-        ("G", "interactions.soil-soil.surface_energy", 50.0, 100.0),
-        (
-            "H",
-            "interactions.soil-steel.cohesion_energy_density",
-            4e5,
-            6e5,
-        ),
-    ] {
-        text +=
-            &format!("[[factors]]\nname = \"{n}\"\npath = \"{p}\"\nlow = {lo:?}\nhigh = {hi:?}\n");
-    }
+    text += &factor_tables(&PAPER_FACTORS);
     std::fs::write(d.join("campaign.toml"), text).unwrap();
     let c = Campaign::create(&d.join("campaign.toml"), &d.join("c")).unwrap();
     let mut ex = InProcessExecutor { run: replay };

@@ -7,14 +7,10 @@ use std::path::{Path, PathBuf};
 use tilth_campaign::lock::{self, Holder};
 use tilth_campaign::{AdvanceOptions, Campaign, CampaignError, LocalExecutor, Outcome, RunState};
 
-const FAKE: &str = env!("CARGO_BIN_EXE_tilth-fake-sim");
+mod common;
+use common::{factor_tables, tmp, PAPER_FACTORS};
 
-fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("tilth-robust-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
+const FAKE: &str = env!("CARGO_BIN_EXE_tilth-fake-sim");
 
 /// The paper's eight factors (Table 2), target 3.23205 kg; the fake simulator as a child
 /// process, resumable (`{resume}` in its command).
@@ -23,25 +19,7 @@ fn campaign_toml() -> String {
         "name = \"robust\"\nbase_scenario = \"base.toml\"\ntarget = 3.23205\ncandidates = 3\ntolerance = 0.02\n\
          [executor]\nkind = \"local\"\nparallel = 2\ncommand = [\"{FAKE}\", \"{{dir}}\", \"{{resume}}\"]\n"
     );
-    for (n, p, lo, hi) in [
-        ("A", "interactions.soil-soil.restitution", 0.1, 0.8),
-        ("B", "interactions.soil-soil.static_friction", 0.01, 1.0),
-        ("C", "interactions.soil-soil.rolling_friction", 0.01, 0.41),
-        ("D", "interactions.soil-steel.restitution", 0.05, 0.7),
-        ("E", "interactions.soil-steel.static_friction", 0.1, 1.1),
-        ("F", "interactions.soil-steel.rolling_friction", 0.05, 0.45),
-        ("G", "interactions.soil-soil.surface_energy", 50.0, 100.0),
-        (
-            "H",
-            "interactions.soil-steel.cohesion_energy_density",
-            4e5,
-            6e5,
-        ),
-    ] {
-        s += &format!(
-            "\n[[factors]]\nname = \"{n}\"\npath = \"{p}\"\nlow = {lo:?}\nhigh = {hi:?}\n"
-        );
-    }
+    s += &factor_tables(&PAPER_FACTORS);
     s
 }
 

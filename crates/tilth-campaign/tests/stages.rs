@@ -3,35 +3,12 @@
 //! factors than the response-surface design needs.
 
 use rand::{Rng, SeedableRng};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use tilth_campaign::fake_sim::{self, EQ6};
 use tilth_campaign::{AdvanceOptions, Campaign, CampaignResult, InProcessExecutor, Outcome};
 
-fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!(
-        "tilth-campaign-stages-{name}-{}",
-        std::process::id()
-    ));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-const FACTORS: [(&str, &str, f64, f64); 8] = [
-    ("A", "interactions.soil-soil.restitution", 0.1, 0.8),
-    ("B", "interactions.soil-soil.static_friction", 0.01, 1.0),
-    ("C", "interactions.soil-soil.rolling_friction", 0.01, 0.41),
-    ("D", "interactions.soil-steel.restitution", 0.05, 0.7),
-    ("E", "interactions.soil-steel.static_friction", 0.1, 1.1),
-    ("F", "interactions.soil-steel.rolling_friction", 0.05, 0.45),
-    ("G", "interactions.soil-soil.surface_energy", 50.0, 100.0),
-    (
-        "H",
-        "interactions.soil-steel.cohesion_energy_density",
-        4e5,
-        6e5,
-    ),
-];
+mod common;
+use common::{factor_tables, tmp, PAPER_FACTORS};
 
 fn campaign(name: &str, head: &str) -> Campaign {
     let d = tmp(name);
@@ -41,9 +18,7 @@ fn campaign(name: &str, head: &str) -> Campaign {
     )
     .unwrap();
     let mut s = format!("base_scenario = \"base.toml\"\n{head}\n");
-    for (n, p, lo, hi) in FACTORS {
-        s += &format!("[[factors]]\nname = \"{n}\"\npath = \"{p}\"\nlow = {lo:?}\nhigh = {hi:?}\n");
-    }
+    s += &factor_tables(&PAPER_FACTORS);
     std::fs::write(d.join("campaign.toml"), s).unwrap();
     Campaign::create(&d.join("campaign.toml"), &d.join("c")).unwrap()
 }
@@ -86,7 +61,7 @@ fn refinement_rounds_shrink_the_box_and_an_unmet_tolerance_is_said_plainly() {
             .unwrap();
         for (j, (p, n)) in prev.ranges.iter().zip(&next.ranges).enumerate() {
             assert!(((n.high - n.low) - 0.5 * (p.high - p.low)).abs() < 1e-12);
-            let (_, _, lo, hi) = FACTORS.iter().find(|f| f.0 == n.name).unwrap();
+            let (_, _, lo, hi) = PAPER_FACTORS.iter().find(|f| f.0 == n.name).unwrap();
             assert!(n.low >= lo - 1e-12 && n.high <= hi + 1e-12);
             let centre = 0.5 * (n.low + n.high);
             let clipped = (n.low - lo).abs() < 1e-12 || (n.high - hi).abs() < 1e-12;

@@ -27,7 +27,7 @@
 use glam::DVec3;
 use rayon::prelude::*;
 use tilth_contact::{ContactForces, ContactGeometry, ContactHistory};
-use tilth_geom::{Mesh, MeshContact, MotionSchedule, Pose};
+use tilth_geom::{Mesh, MeshContact, MotionSchedule, Pose, VelocityField};
 
 use crate::forces::{Accumulators, Kernel, Violation};
 
@@ -176,8 +176,8 @@ struct BodyFrame {
     pose: Pose,
     /// Reference point for torques (m).
     reference: DVec3,
-    /// Angular velocity (rad/s).
-    omega: DVec3,
+    /// The body's velocity field, in the schedule's frame (points relative to the placement).
+    velocity: VelocityField,
 }
 
 /// What one candidate contributed in the last force evaluation.
@@ -361,12 +361,11 @@ impl BodyContacts {
     }
 }
 
-/// Contact of one candidate with its part at time `t` (pose and velocities of the body there).
+/// Contact of one candidate with its part, the body's pose and velocities given by `frame`.
 fn candidate_forces(
     k: &Kernel,
     body: &Body,
     frame: &BodyFrame,
-    t: f64,
     c: &mut Candidate,
     scratch: &mut Vec<MeshContact>,
 ) -> CandidateOut {
@@ -377,7 +376,7 @@ fn candidate_forces(
     let x_body = pose.inverse_transform_point(k.pos[i]);
     part.mesh.sphere_contacts(x_body, r, 0.0, scratch);
     let law = &k.laws[k.material[i] as usize * k.nm + part.material as usize];
-    let (reference, omega_b) = (frame.reference, frame.omega);
+    let (reference, omega_b) = (frame.reference, frame.velocity.omega);
     let wi = k.omega[i];
     let mut out = CandidateOut::default();
     let mut new_patch = [0u32; MAX_PATCHES];
@@ -389,7 +388,7 @@ fn candidate_forces(
         let n = pose.transform_vector(mc.normal);
         let xc = pose.transform_point(mc.point);
         let arm = mc.distance;
-        let v_tool = body.velocity_at(t, xc);
+        let v_tool = frame.velocity.at(xc - body.placement);
         let geometry = ContactGeometry {
             delta,
             normal: n,
@@ -470,13 +469,13 @@ pub(crate) fn body_forces(
         BodyFrame {
             pose,
             reference: pose.transform_point(DVec3::ZERO),
-            omega: b.angular_velocity(t),
+            velocity: b.schedule.velocity_field(t),
         }
     }));
     let (bodies_ro, frames): (&[Body], &[BodyFrame]) = (bodies, frames);
     let eval = |(c, o): (&mut Candidate, &mut CandidateOut), scratch: &mut Vec<MeshContact>| {
         let b = c.body as usize;
-        *o = candidate_forces(k, &bodies_ro[b], &frames[b], t, c, scratch);
+        *o = candidate_forces(k, &bodies_ro[b], &frames[b], c, scratch);
     };
     if parallel {
         cand.par_iter_mut()

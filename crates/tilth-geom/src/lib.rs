@@ -31,7 +31,7 @@ pub use closest::{closest_point_on_triangle, Feature};
 pub use contact::MeshContact;
 pub use error::GeomError;
 pub use mesh::{EdgeKind, Mesh, Topology, DEFAULT_SMOOTH_ANGLE, NO_NEIGHBOUR};
-pub use motion::{MotionSchedule, MotionSegment, Pose};
+pub use motion::{MotionSchedule, MotionSegment, Pose, VelocityField};
 pub use stl::{read_stl, write_stl, DEFAULT_WELD_TOLERANCE};
 pub use tiller::{
     paper_motion, Bend, BladeInfo, RotaryTiller, RotaryTillerParams, TillerBody, TillerPart,

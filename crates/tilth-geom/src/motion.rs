@@ -146,6 +146,26 @@ struct Rates {
     c: DVec3,
 }
 
+/// The velocity field of a rigid body at one instant (module docs):
+/// v(x) = (V − C) + Ω × (x − T) (m/s) for the world point x (m).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct VelocityField {
+    /// V − C: summed linear velocities less Σ ω_i × c_i (m/s).
+    pub linear: DVec3,
+    /// Ω, the summed angular velocity (rad/s).
+    pub omega: DVec3,
+    /// T, the travel of the rotation centres so far (m).
+    pub travel: DVec3,
+}
+
+impl VelocityField {
+    /// Velocity (m/s) of the body point at world position `x` (m).
+    #[inline]
+    pub fn at(&self, x: DVec3) -> DVec3 {
+        self.linear + self.omega.cross(x - self.travel)
+    }
+}
+
 /// A superposition of [`MotionSegment`]s. Pose(0) is the identity.
 #[derive(Clone, Debug, Default)]
 pub struct MotionSchedule {
@@ -267,9 +287,18 @@ impl MotionSchedule {
     /// Velocity of the body point that is at world position `x` at time `t` (m/s):
     /// v = V − C + Ω × (x − T(t)) (module docs). Segments are right-continuous at their ends.
     pub fn point_velocity(&self, t: f64, x: DVec3) -> DVec3 {
+        self.velocity_field(t).at(x)
+    }
+
+    /// The rigid velocity field at time `t`, for evaluating many points of one instant
+    /// without going through the schedule for each.
+    pub fn velocity_field(&self, t: f64) -> VelocityField {
         let r = self.active_rates(t);
-        let travel = self.state_at(t).travel;
-        r.v - r.c + r.omega.cross(x - travel)
+        VelocityField {
+            linear: r.v - r.c,
+            omega: r.omega,
+            travel: self.state_at(t).travel,
+        }
     }
 
     /// Upper bound of the speed of any body point within `radius` (m) of every active rotation

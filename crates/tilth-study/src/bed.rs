@@ -39,7 +39,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 use tilth_dem::world::Other;
-use tilth_dem::{DVec3, DemError, Diagnosis, SizeDistribution, World};
+use tilth_dem::{DVec3, DemError, Diagnosis, Particles, SizeDistribution, World};
 
 use crate::build;
 use crate::scenario::{
@@ -182,9 +182,6 @@ impl From<f64> for SettleFriction {
         SettleFriction::Fixed(mu)
     }
 }
-
-/// The settle friction `tilth run` and `tilth bed make` use by default: calibrated.
-pub const DEFAULT_SETTLE_FRICTION: SettleFriction = SettleFriction::Auto;
 
 /// Allowed relative deviation of the achieved bulk density from the target (1.5 %).
 pub const DENSITY_TOLERANCE: f64 = 0.015;
@@ -533,10 +530,8 @@ pub fn settle(scenario: &Scenario, settle_friction: f64) -> Result<Bed, BedError
         rolling: RollingSpec::None,
     };
     let self_key = packing
-        .interactions
-        .keys()
-        .find(|k| Scenario::interaction_pair(k) == Some((&spec.material, &spec.material)))
-        .cloned()
+        .interaction_between(&spec.material, &spec.material)
+        .map(|(k, _)| k.clone())
         .ok_or_else(|| BedError::Invalid(format!("no interaction {0}-{0}", spec.material)))?;
     let bin_mat = scenario.bin.material.clone();
     let wall_keys: Vec<String> = packing
@@ -674,18 +669,27 @@ pub fn settle(scenario: &Scenario, settle_friction: f64) -> Result<Bed, BedError
         trial_bin: None,
         warnings,
     };
-    // deterministic order: by stable id (the engine may have sorted particles spatially)
-    let mut order: Vec<usize> = (0..count).collect();
-    order.sort_by_key(|&i| p.id[i]);
+    let (positions, radii) = in_id_order(p);
     Ok(Bed {
         version: 1,
         material: spec.material.clone(),
         bin: scenario.bin.size,
         periodic: world.config().domain.periodic,
-        positions: order.iter().map(|&i| p.pos[i].to_array()).collect(),
-        radii: order.iter().map(|&i| p.radius[i]).collect(),
+        positions,
+        radii,
         report,
     })
+}
+
+/// Centres (m) and radii (m) of the particles in stable-id order — deterministic whatever
+/// spatial sorting the engine did.
+pub(crate) fn in_id_order(p: &Particles) -> (Vec<[f64; 3]>, Vec<f64>) {
+    let mut order: Vec<usize> = (0..p.len()).collect();
+    order.sort_by_key(|&i| p.id[i]);
+    (
+        order.iter().map(|&i| p.pos[i].to_array()).collect(),
+        order.iter().map(|&i| p.radius[i]).collect(),
+    )
 }
 
 impl Bed {

@@ -9,8 +9,18 @@ use tilth_contact::{
 use tilth_dem::{DVec3, DemError, Domain, MaterialTable, Wall, World, WorldConfig};
 
 use crate::scenario::{
-    CohesionAreaSpec, InteractionSpec, JkrVariantSpec, NormalKind, RollingSpec, Scenario,
+    CohesionAreaSpec, InteractionSpec, JkrVariantSpec, MaterialSpec, NormalKind, RollingSpec,
+    Scenario,
 };
+
+/// The engine's material for a scenario material.
+pub fn material(m: &MaterialSpec) -> Material {
+    Material {
+        density: m.density,
+        poisson: m.poisson,
+        shear_modulus: m.shear_modulus,
+    }
+}
 
 /// Material names in table order (index = position), as the engine numbers them.
 pub fn material_names(s: &Scenario) -> Vec<String> {
@@ -55,17 +65,7 @@ pub fn material_table(s: &Scenario) -> Result<MaterialTable, DemError> {
         .enumerate()
         .map(|(i, n)| (n.as_str(), i))
         .collect();
-    let materials: Vec<Material> = names
-        .iter()
-        .map(|n| {
-            let m = &s.materials[n];
-            Material {
-                density: m.density,
-                poisson: m.poisson,
-                shear_modulus: m.shear_modulus,
-            }
-        })
-        .collect();
+    let materials: Vec<Material> = names.iter().map(|n| material(&s.materials[n])).collect();
     let mut pairs = Vec::new();
     for (key, spec) in &s.interactions {
         let (a, b) = Scenario::interaction_pair(key)

@@ -14,8 +14,6 @@
 //! relaxed positions at rest. Deterministic (same bed, scenario and thread count → same
 //! positions).
 
-use tilth_dem::DVec3;
-
 use crate::bed::Bed;
 use crate::build;
 use crate::run::{Observer, RunError};
@@ -43,19 +41,15 @@ pub fn relax(s: &Scenario, bed: &Bed, obs: &mut dyn Observer) -> Result<Bed, Run
         ts.dt, ts.fraction
     ));
     world.run(ts.dt, steps).map_err(RunError::Stopped)?;
-    let p = world.particles();
-    let mut by_id: Vec<(u32, DVec3)> = (0..p.len()).map(|i| (p.id[i], p.pos[i])).collect();
-    by_id.sort_by_key(|&(id, _)| id);
-    let mut out = bed.clone();
-    if by_id.len() != out.positions.len() {
+    let (positions, _) = crate::bed::in_id_order(world.particles());
+    if positions.len() != bed.positions.len() {
         return Err(RunError::Invalid(format!(
             "relaxing the bed lost particles ({} of {})",
-            out.positions.len() - by_id.len(),
-            out.positions.len()
+            bed.positions.len() - positions.len(),
+            bed.positions.len()
         )));
     }
-    for (k, (_, x)) in by_id.into_iter().enumerate() {
-        out.positions[k] = x.to_array();
-    }
+    let mut out = bed.clone();
+    out.positions = positions;
     Ok(out)
 }

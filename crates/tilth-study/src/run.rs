@@ -322,6 +322,38 @@ fn row(world: &World, r: &Reading) -> Vec<f64> {
     v
 }
 
+/// The particle arrays in the form the writers take (ids widened, vectors as arrays).
+struct ParticleArrays {
+    ids: Vec<u64>,
+    pos: Vec<[f64; 3]>,
+    vel: Vec<[f64; 3]>,
+}
+
+impl ParticleArrays {
+    fn of(world: &World) -> Self {
+        let p = world.particles();
+        ParticleArrays {
+            ids: p.id.iter().map(|&i| i as u64).collect(),
+            pos: p.pos.iter().map(|x| x.to_array()).collect(),
+            vel: p.vel.iter().map(|x| x.to_array()).collect(),
+        }
+    }
+
+    /// The frame of these arrays, with the world's radii and zones and the adhered flags of `r`.
+    fn frame<'a>(&'a self, world: &'a World, r: &'a Reading) -> ParticleFrame<'a> {
+        let p = world.particles();
+        ParticleFrame {
+            ids: &self.ids,
+            positions: &self.pos,
+            velocities: &self.vel,
+            radii: &p.radius,
+            zone: &p.zone,
+            adhered: &r.adhered,
+            ..Default::default()
+        }
+    }
+}
+
 /// The slab export (SPEC §5, the paper's Geometry Bin) of the particles in box `b`.
 fn slab(
     world: &World,
@@ -329,40 +361,16 @@ fn slab(
     b: &crate::scenario::ZoneBoxSpec,
     path: &Path,
 ) -> Result<usize, OutputError> {
-    let p = world.particles();
-    let ids: Vec<u64> = p.id.iter().map(|&i| i as u64).collect();
-    let pos: Vec<[f64; 3]> = p.pos.iter().map(|x| x.to_array()).collect();
-    let vel: Vec<[f64; 3]> = p.vel.iter().map(|x| x.to_array()).collect();
-    let f = ParticleFrame {
-        ids: &ids,
-        positions: &pos,
-        velocities: &vel,
-        radii: &p.radius,
-        zone: &p.zone,
-        adhered: &r.adhered,
-        ..Default::default()
-    };
     let bx = output::SlabBox {
         min: b.min,
         max: b.max,
     };
-    output::write_slab(path, &bx, &f)
+    output::write_slab(path, &bx, &ParticleArrays::of(world).frame(world, r))
 }
 
 fn frame(world: &World, r: &Reading, frames: &mut FrameSet) -> Result<(), OutputError> {
-    let p = world.particles();
-    let ids: Vec<u64> = p.id.iter().map(|&i| i as u64).collect();
-    let pos: Vec<[f64; 3]> = p.pos.iter().map(|x| x.to_array()).collect();
-    let vel: Vec<[f64; 3]> = p.vel.iter().map(|x| x.to_array()).collect();
-    let f = ParticleFrame {
-        ids: &ids,
-        positions: &pos,
-        velocities: &vel,
-        radii: &p.radius,
-        zone: &p.zone,
-        adhered: &r.adhered,
-        ..Default::default()
-    };
+    let arrays = ParticleArrays::of(world);
+    let f = arrays.frame(world, r);
     let t = world.time();
     let mut posed = Vec::new();
     for b in world.bodies() {

@@ -506,6 +506,13 @@ impl Scenario {
         crate::validate::scenario(self)
     }
 
+    /// The interaction key (`"a-b"` or `"b-a"`) and spec of materials `a` and `b`, if any.
+    pub fn interaction_between(&self, a: &str, b: &str) -> Option<(&String, &InteractionSpec)> {
+        self.interactions.iter().find(|(k, _)| {
+            Scenario::interaction_pair(k).is_some_and(|(x, y)| (x, y) == (a, b) || (x, y) == (b, a))
+        })
+    }
+
     /// Names of the two materials of an interaction key `"a-b"`, if well formed.
     pub fn interaction_pair(key: &str) -> Option<(&str, &str)> {
         let (a, b) = key.split_once('-')?;

@@ -9,7 +9,7 @@
 //! on the energy check, 5 % (0.31 τ) and 2.5 % settle to the same state.
 
 use tilth_contact::equivalent::effective_youngs_modulus;
-use tilth_contact::{Jkr, Material};
+use tilth_contact::Jkr;
 use tilth_dem::World;
 
 use crate::scenario::{NormalKind, Scenario};
@@ -25,20 +25,11 @@ pub fn jkr_step_warning(s: &Scenario, world: &World, dt: f64, rayleigh: f64) -> 
     let name = crate::build::material_names(s)
         .into_iter()
         .nth(p.material[slot] as usize)?;
-    let spec = s
-        .interactions
-        .iter()
-        .find(|(k, _)| Scenario::interaction_pair(k) == Some((name.as_str(), name.as_str())))?
-        .1;
+    let (_, spec) = s.interaction_between(&name, &name)?;
     if spec.normal != NormalKind::Jkr {
         return None;
     }
-    let m = &s.materials[&name];
-    let mat = Material {
-        density: m.density,
-        poisson: m.poisson,
-        shear_modulus: m.shear_modulus,
-    };
+    let mat = crate::build::material(&s.materials[&name]);
     let jkr = Jkr::new(
         spec.surface_energy.unwrap_or(0.0),
         effective_youngs_modulus(&mat, &mat),

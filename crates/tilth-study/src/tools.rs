@@ -159,11 +159,15 @@ pub fn build(s: &Scenario) -> Result<Tools, ToolError> {
                         0.008f64.min(0.25 * length.min(*width)),
                     )
                     .map_err(|e| err(e.to_string()))?,
+                    // Triangles of at most 8 mm, and at least 4 across a face's shorter side:
+                    // the middle of the three sizes (the thickness of a thin box plays no part —
+                    // contacts are exact per triangle — and a fine mesh there would only multiply
+                    // the triangles every contact query visits).
                     ToolShape::Box { size } => cuboid(
                         &tool.name,
                         DVec3::ZERO,
                         0.5 * DVec3::from_array(*size),
-                        0.008f64.min(0.25 * size.iter().cloned().fold(f64::INFINITY, f64::min)),
+                        0.008f64.min(0.25 * middle(*size)),
                     )
                     .map_err(|e| err(e.to_string()))?,
                     ToolShape::RotaryTiller { .. } => unreachable!(),
@@ -181,4 +185,11 @@ pub fn build(s: &Scenario) -> Result<Tools, ToolError> {
         }
     }
     Ok(out)
+}
+
+/// The middle of three values.
+fn middle(v: [f64; 3]) -> f64 {
+    let mut v = v;
+    v.sort_by(f64::total_cmp);
+    v[1]
 }
