@@ -10,6 +10,9 @@ use tilth_campaign::{
     fake_sim, AdvanceOptions, Campaign, InProcessExecutor, Outcome, SlurmExecutor,
 };
 
+mod common;
+use common::{factor_tables, PAPER_FACTORS};
+
 const FAKE: &str = env!("CARGO_BIN_EXE_tilth-fake-sim");
 
 fn make(dir: &std::path::Path, executor: &str) -> Campaign {
@@ -21,19 +24,11 @@ fn make(dir: &std::path::Path, executor: &str) -> Campaign {
     )
     .unwrap();
     let mut s = format!("name = \"live\"\nbase_scenario = \"base.toml\"\ntarget = 3.23205\ncandidates = 3\n{executor}\n");
-    for (n, p, lo, hi) in [
-        ("C", "interactions.soil-soil.rolling_friction", 0.01, 0.41),
-        ("E", "interactions.soil-steel.static_friction", 0.1, 1.1),
-        ("G", "interactions.soil-soil.surface_energy", 50.0, 100.0),
-        (
-            "H",
-            "interactions.soil-steel.cohesion_energy_density",
-            4e5,
-            6e5,
-        ),
-    ] {
-        s += &format!("[[factors]]\nname = \"{n}\"\npath = \"{p}\"\nlow = {lo:?}\nhigh = {hi:?}\n");
-    }
+    let factors: Vec<_> = PAPER_FACTORS
+        .into_iter()
+        .filter(|f| ["C", "E", "G", "H"].contains(&f.0))
+        .collect();
+    s += &factor_tables(&factors);
     std::fs::write(dir.join("campaign.toml"), s).unwrap();
     Campaign::create(&dir.join("campaign.toml"), &dir.join("c")).unwrap()
 }
