@@ -12,7 +12,8 @@
 //! `summary.json`, `log.txt`, `status.json`, the simulator's `checkpoint.json`, `run.lock`
 //! while it executes), `state.json`,
 //! `screening.json` and `rsm.json` (tilth-doe analyses), `result.json`, `report.md`,
-//! `report.html`, `report/*.png`.
+//! `report.html`, `report/*.png`, and `bed/bed.json` (with `bed/log.txt`), the soil bed every
+//! run loads when the campaign shares one ([`Campaign::shared_bed`]).
 
 use crate::config::CampaignConfig;
 use crate::error::{CampaignError, Result};
@@ -37,6 +38,10 @@ pub const SCREENING_FILE: &str = "screening.json";
 pub const RSM_FILE: &str = "rsm.json";
 /// The result.
 pub const RESULT_FILE: &str = "result.json";
+/// Directory of the shared soil bed (and its log) inside the campaign directory.
+pub const BED_DIR: &str = "bed";
+/// The shared soil bed, in [`BED_DIR`].
+pub const BED_FILE: &str = "bed.json";
 
 /// One run of a stage.
 #[derive(Debug, Clone, PartialEq)]
@@ -247,11 +252,141 @@ impl Campaign {
         let base_text =
             std::fs::read_to_string(&base_path).map_err(CampaignError::io(&base_path))?;
         let base = Self::check_base(&cfg, &base_text, &base_path)?;
-        Ok(Campaign {
+        let c = Campaign {
             dir: dir.to_path_buf(),
             cfg,
             base,
-        })
+        };
+        // `shared_bed.mode = "on"` that cannot be honoured is an input error, found now.
+        c.shared_bed()?;
+        Ok(c)
+    }
+
+    /// The bed file every run loads when the campaign shares one soil bed (see
+    /// [`crate::config::SharedBedSpec`]): `bed/bed.json` of the campaign directory, absolute,
+    /// since each run executes in its own directory. `None` when every run makes its own.
+    pub fn shared_bed(&self) -> Result<Option<PathBuf>> {
+        let mode = self.cfg.shared_bed.mode.as_str();
+        if mode == "off" {
+            return Ok(None);
+        }
+        match (self.shared_bed_obstacle(mode == "on"), mode) {
+            (None, _) => {
+                let dir = std::path::absolute(&self.dir).map_err(CampaignError::io(&self.dir))?;
+                Ok(Some(dir.join(BED_DIR).join(BED_FILE)))
+            }
+            (Some(why), "on") => Err(CampaignError::invalid(
+                "shared_bed.mode",
+                "on",
+                format!("the bed cannot be shared: {why}; set mode = \"off\" or \"auto\""),
+            )),
+            (Some(_), _) => Ok(None),
+        }
+    }
+
+    /// Why one bed cannot serve every run, or `None` when it can.
+    fn shared_bed_obstacle(&self, on: bool) -> Option<String> {
+        let Some(bed) = self.base.get("bed") else {
+            return Some("the base scenario has no [bed]".into());
+        };
+        if bed.get("file").is_some() {
+            return Some("the base scenario already loads its bed (bed.file)".into());
+        }
+        if let Some(f) = self.cfg.factors.iter().find(|f| {
+            f.path.starts_with("bed.") || f.path.starts_with("bin.") || f.path.ends_with(".density")
+        }) {
+            return Some(format!(
+                "factor {} ({}) changes the bed, so each run must make its own",
+                f.name, f.path
+            ));
+        }
+        if !on && self.cfg.executor.kind != "local" {
+            return Some(format!(
+                "the executor is {} (mode = \"on\" makes the bed on this machine before the first \
+                 job array is submitted)",
+                self.cfg.executor.kind
+            ));
+        }
+        None
+    }
+
+    /// Make the shared bed if it is missing (`None`), or say why not (`Some(outcome)`).
+    fn ensure_shared_bed(&self, ctx: &mut Ctx<'_>) -> Result<Option<Outcome>> {
+        let Some(file) = self.shared_bed()? else {
+            return Ok(None);
+        };
+        if file.is_file() || !ctx.write {
+            return Ok(None);
+        }
+        let pending = || vec![BED_DIR.to_string()];
+        let Some(ex) = ctx.exec.as_deref() else {
+            return Ok(Some(Outcome::Waiting {
+                stage: BED_DIR.into(),
+                pending: pending(),
+                message: format!(
+                    "the shared soil bed {} is not made yet; `tilth calibrate run` makes it",
+                    file.display()
+                ),
+            }));
+        };
+        let Some((exe, threads)) = ex.tilth() else {
+            return Err(CampaignError::invalid(
+                "shared_bed.mode",
+                &self.cfg.shared_bed.mode,
+                "this executor does not run tilth, so it cannot make the shared bed; set mode = \"off\"",
+            ));
+        };
+        let dir = file.parent().expect("bed/bed.json").to_path_buf();
+        std::fs::create_dir_all(&dir).map_err(CampaignError::io(&dir))?;
+        let log_path = dir.join(rundir::LOG);
+        let log = std::fs::File::create(&log_path).map_err(CampaignError::io(&log_path))?;
+        let err = log.try_clone().map_err(CampaignError::io(&log_path))?;
+        let scenario = file
+            .parent()
+            .and_then(Path::parent)
+            .expect("campaign directory")
+            .join(BASE_FILE);
+        let argv: Vec<String> = self
+            .cfg
+            .shared_bed
+            .command
+            .iter()
+            .map(|a| {
+                a.replace("{exe}", &exe.to_string_lossy())
+                    .replace("{scenario}", &scenario.to_string_lossy())
+                    .replace("{file}", &file.to_string_lossy())
+                    .replace("{threads}", &threads.to_string())
+            })
+            .collect();
+        let status = std::process::Command::new(&argv[0])
+            .args(&argv[1..])
+            .current_dir(&dir)
+            .env("TILTH_THREADS", threads.to_string())
+            .env("RAYON_NUM_THREADS", threads.to_string())
+            .stdin(std::process::Stdio::null())
+            .stdout(log)
+            .stderr(err)
+            .status();
+        let reason = match status {
+            Ok(s) if s.success() && file.is_file() => return Ok(None),
+            Ok(s) if s.success() => format!(
+                "`{}` exited with 0 but wrote no {}",
+                argv.join(" "),
+                file.display()
+            ),
+            Ok(s) => format!("`{}` failed ({s})", argv.join(" ")),
+            Err(e) => format!("cannot start `{}`: {e}", argv[0]),
+        };
+        Ok(Some(Outcome::Failed {
+            stage: BED_DIR.into(),
+            failed: vec![FailedRun {
+                name: BED_DIR.into(),
+                reason: format!(
+                    "the shared soil bed was not made: {reason}; `tilth calibrate run` tries again"
+                ),
+                log: log_path,
+            }],
+        }))
     }
 
     /// Parse the base scenario and check that every factor path and the seed path exist there.
@@ -278,6 +413,9 @@ impl Campaign {
             .and_then(toml::Value::as_str)
         {
             files.push(("bed.file".into(), f.to_string()));
+        }
+        if let Some(f) = base.get("particles_file").and_then(toml::Value::as_str) {
+            files.push(("particles_file".into(), f.to_string()));
         }
         if let Some(tools) = base.get("tools").and_then(toml::Value::as_array) {
             for (i, t) in tools.iter().enumerate() {
@@ -351,6 +489,13 @@ impl Campaign {
         if let Some(s) = run.seed {
             patch::set_integer(&mut doc, &self.cfg.seeds.seed_path, s)?;
             head += &format!("# {} = {s}\n", self.cfg.seeds.seed_path);
+        }
+        if let Some(bed) = self.shared_bed()? {
+            let file = bed.to_string_lossy().into_owned();
+            if let Some(t) = doc.get_mut("bed").and_then(toml::Value::as_table_mut) {
+                t.insert("file".into(), toml::Value::String(file.clone()));
+            }
+            head += &format!("# bed.file = {file} (the campaign's shared soil bed)\n");
         }
         let body = toml::to_string(&doc)
             .map_err(|e| CampaignError::invalid("base_scenario", "(document)", e.to_string()))?;
@@ -640,6 +785,10 @@ impl Campaign {
     }
 
     fn drive(&self, ctx: &mut Ctx<'_>) -> Result<Step<CampaignResult>> {
+        // Stage 0: the shared soil bed, made once.
+        if let Some(o) = self.ensure_shared_bed(ctx)? {
+            return Ok(Err(o));
+        }
         // Stage 1: screening.
         let (design, plan) = self.screening_plan()?;
         let y = match self.complete(&plan, ctx)? {
@@ -663,13 +812,26 @@ impl Campaign {
                 Err(o) => return Ok(Err(o)),
             }
             let r = rounds.last().expect("pushed");
-            if r.candidates.is_empty() {
-                let (lo, hi) = r.reachable.unwrap_or((f64::NAN, f64::NAN));
+            let (lo, hi) = r.reachable.unwrap_or((f64::NAN, f64::NAN));
+            let outside = self.cfg.target < lo || self.cfg.target > hi;
+            if r.candidates.is_empty() || outside {
+                let unit = &self.cfg.response_unit;
+                let nearest = match r.candidates.first() {
+                    Some(c) => format!(
+                        "the reachable set nearest it (run {}) was verified instead: {} = {:.6} {unit}, a relative \
+                         error of {:.2} %",
+                        c.run,
+                        self.cfg.response,
+                        c.verified,
+                        100.0 * c.relative_error
+                    ),
+                    None => "no candidate could be verified".into(),
+                };
                 unreachable = Some(format!(
-                    "The target {} {} lies outside the range [{lo:.6}, {hi:.6}] that the fitted model reaches over the \
-                     factor ranges: no candidate could be verified. Next step: widen the ranges of the factors \
-                     (or check the target and the response key) and run a new campaign.",
-                    self.cfg.target, self.cfg.response_unit
+                    "The target {} {unit} lies outside the range [{lo:.6}, {hi:.6}] that the fitted model reaches over \
+                     the factor ranges; {nearest}. Next step: widen the ranges of the factors (or check the target \
+                     and the response key) and run a new campaign.",
+                    self.cfg.target
                 ));
                 break;
             }
@@ -864,9 +1026,15 @@ impl Campaign {
         ) {
             Ok(o) => o,
             Err(e) => match stats::unreachable_range(&e) {
+                // Out of reach: verify the reachable point nearest the target instead, so the
+                // campaign still ends with a simulated set and its error (and says why).
                 Some(r) => {
                     out.reachable = Some(r);
-                    return Ok(Ok(out));
+                    let mut o =
+                        stats::nearest_to_target(&m, self.cfg.target, r, self.cfg.seeds.optimize)?;
+                    o.reachable_min = r.0;
+                    o.reachable_max = r.1;
+                    o
                 }
                 None => return Err(e),
             },

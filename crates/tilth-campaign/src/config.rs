@@ -82,6 +82,50 @@ pub struct CampaignConfig {
     /// Cost estimate for `plan` (optional).
     #[serde(default)]
     pub estimate: EstimateSpec,
+    /// The soil bed made once and loaded by every run (SPEC §7).
+    #[serde(default)]
+    pub shared_bed: SharedBedSpec,
+}
+
+/// The soil bed shared by the campaign's runs: made once, before the first stage, into
+/// `bed/bed.json` of the campaign directory, and set as `bed.file` in every run's scenario.
+/// Each run still relaxes it under its own contact law, stirred by its own seed
+/// (`time.relax_jitter`), so replicates differ as separate soil preparations do.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SharedBedSpec {
+    /// `auto` (default): share the bed when it is valid for every run — the base scenario makes
+    /// its bed (a `[bed]` without `file`), no factor path starts with `bed.` or `bin.` or ends
+    /// in `.density`, and the executor is `local`; `on`: the same conditions but an error when
+    /// one fails, and allowed with `slurm` (the bed is then made by the command that advances
+    /// the campaign, before it submits the first job array); `off`: every run makes its own.
+    #[serde(default = "default_auto")]
+    pub mode: String,
+    /// The command that makes the bed: `{exe}` the running tilth, `{scenario}` the campaign's
+    /// copy of the base scenario, `{file}` the bed file to write. Default
+    /// `["{exe}", "bed", "make", "{scenario}", "--out", "{file}"]`.
+    #[serde(default = "default_bed_command")]
+    pub command: Vec<String>,
+}
+
+fn default_auto() -> String {
+    "auto".into()
+}
+
+/// The default command that makes a campaign's shared bed.
+pub fn default_bed_command() -> Vec<String> {
+    ["{exe}", "bed", "make", "{scenario}", "--out", "{file}"]
+        .map(String::from)
+        .to_vec()
+}
+
+impl Default for SharedBedSpec {
+    fn default() -> Self {
+        SharedBedSpec {
+            mode: default_auto(),
+            command: default_bed_command(),
+        }
+    }
 }
 
 fn default_name() -> String {
@@ -514,6 +558,20 @@ impl CampaignConfig {
             ));
         }
         self.validate_executor()?;
+        let b = &self.shared_bed;
+        if !["auto", "on", "off"].contains(&b.mode.as_str()) {
+            return Err(bad("shared_bed.mode", &b.mode, "auto, on or off"));
+        }
+        if b.command.is_empty()
+            || b.command[0].is_empty()
+            || !b.command.iter().any(|a| a.contains("{file}"))
+        {
+            return Err(bad(
+                "shared_bed.command",
+                format!("{:?}", b.command),
+                "a program and its arguments with {file} (the bed file to write) in some argument",
+            ));
+        }
         for (k, v) in [
             (
                 "estimate.particle_steps_per_run",

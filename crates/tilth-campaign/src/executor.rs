@@ -49,6 +49,13 @@ pub trait Executor {
     fn runs_here(&self) -> bool {
         true
     }
+
+    /// The tilth executable and the threads a process may use on this machine, for the work the
+    /// campaign does itself before its runs (the shared soil bed); `None` for an executor that
+    /// does not run tilth.
+    fn tilth(&self) -> Option<(PathBuf, usize)> {
+        None
+    }
 }
 
 /// Substitute `{exe}`, `{dir}`, `{threads}` and `{resume}` in a command template. An argument
@@ -190,6 +197,11 @@ fn signal_words(s: &std::process::ExitStatus) -> String {
 }
 
 impl Executor for LocalExecutor {
+    fn tilth(&self) -> Option<(PathBuf, usize)> {
+        // Nothing else runs while the bed is made: all the runs' threads.
+        Some((self.exe.clone(), (self.threads * self.parallel).max(1)))
+    }
+
     fn execute(&mut self, _stage: &str, jobs: &[Job]) -> Result<Dispatch> {
         let next = AtomicUsize::new(0);
         let workers = self.parallel.clamp(1, jobs.len().max(1));
@@ -350,6 +362,10 @@ impl SlurmExecutor {
 impl Executor for SlurmExecutor {
     fn runs_here(&self) -> bool {
         false
+    }
+
+    fn tilth(&self) -> Option<(PathBuf, usize)> {
+        Some((self.exe.clone(), self.spec.threads()))
     }
 
     fn execute(&mut self, stage: &str, jobs: &[Job]) -> Result<Dispatch> {

@@ -111,6 +111,39 @@ fn kill_self() -> ! {
     std::process::abort()
 }
 
+/// Stand-in for `tilth bed make SCENARIO --out FILE` (a campaign's shared bed): writes a small
+/// JSON file naming the scenario's seed — not a bed — and appends `bed` to `invocations.log` of
+/// the campaign directory (two levels above `file`, `CAMPAIGN/bed/bed.json`). Fails, writing
+/// nothing, when the campaign directory holds `fake-fail.txt` listing `bed`.
+pub fn make_bed(scenario: &Path, file: &Path) -> Result<(), String> {
+    let campaign = file.parent().and_then(Path::parent);
+    if let Some(c) = campaign {
+        if let Ok(mut f) = std::fs::OpenOptions::new()
+            .create(true)
+            .append(true)
+            .open(c.join("invocations.log"))
+        {
+            let _ = f.write_all(b"bed\n");
+        }
+        if listed(Some(c), "fake-fail.txt", "bed") {
+            return Err("fake failure of the bed (listed in fake-fail.txt)".into());
+        }
+    }
+    let text =
+        std::fs::read_to_string(scenario).map_err(|e| format!("{}: {e}", scenario.display()))?;
+    let doc: toml::Value =
+        toml::from_str(&text).map_err(|e| format!("{}: {e}", scenario.display()))?;
+    let seed = doc
+        .get("seed")
+        .and_then(toml::Value::as_integer)
+        .unwrap_or(0);
+    tilth_doe::write_atomic(
+        file,
+        format!("{{\"fake_bed\": true, \"seed\": {seed}}}\n").as_bytes(),
+    )
+    .map_err(|e| format!("{}: {e}", file.display()))
+}
+
 /// Play one run in `dir`; `resume`: continue from `checkpoint.json` (`--resume`). See the
 /// module docs.
 pub fn simulate_with(dir: &Path, resume: bool) -> Result<(), String> {

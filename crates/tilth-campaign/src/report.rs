@@ -473,11 +473,19 @@ pub fn build(c: &Campaign, r: &CampaignResult) -> Result<Vec<Block>> {
             "Candidate solutions and verification".into(),
         ));
         if let Some((lo, hi)) = round.reachable {
+            let what = if r.target < lo || r.target > hi {
+                format!(
+                    "the target {} {unit} is out of reach, so the point nearest it (the model's {}) was verified",
+                    r.target,
+                    if r.target > hi { "maximum" } else { "minimum" }
+                )
+            } else {
+                format!("solutions of ŷ = {} {unit}", r.target)
+            };
             b.push(Block::Para(format!(
-                "The model reaches [{}, {}] {unit} over this box; solutions of ŷ = {} {unit}:",
+                "The model reaches [{}, {}] {unit} over this box; {what}:",
                 num(lo),
                 num(hi),
-                r.target
             )));
         }
         let mut h = vec!["Run".to_string()];

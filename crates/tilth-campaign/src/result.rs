@@ -239,7 +239,8 @@ pub struct CampaignResult {
     pub screening: ScreeningResult,
     /// Response-surface rounds.
     pub rounds: Vec<SurfaceRound>,
-    /// The chosen set (None when no candidate could be verified: the target is unreachable).
+    /// The chosen set: the verified candidate nearest the target (when the target is out of the
+    /// model's reach, the reachable point nearest it); None when nothing was verified.
     pub chosen: Option<Chosen>,
     /// Whether the chosen set's relative error is within the tolerance.
     pub within_tolerance: bool,

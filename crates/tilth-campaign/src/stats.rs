@@ -98,6 +98,29 @@ pub fn solve_target(m: &FittedModel, target: f64, n: usize, seed: u64) -> Result
     ))
 }
 
+/// The point of the coded box [−1, 1]ᵏ where ŷ is nearest an unreachable `target`: the
+/// maximum when the target lies above the reachable range, else the minimum (Design-Expert
+/// answers a target it cannot reach with the most desirable point, the bound nearest it).
+pub fn nearest_to_target(
+    m: &FittedModel,
+    target: f64,
+    reachable: (f64, f64),
+    seed: u64,
+) -> Result<Optimization> {
+    let mut opts = OptimizeOptions::new(m.spec.n_factors());
+    opts.solutions = 1;
+    opts.seed = seed;
+    opts.starts = 200;
+    let goal = if target > reachable.1 {
+        Goal::Maximize
+    } else {
+        Goal::Minimize
+    };
+    tilth_doe::optimize(m, goal, &opts).map_err(CampaignError::doe(
+        "finding the reachable point nearest the target",
+    ))
+}
+
 /// Two-sided critical t value t(1 − α/2, df): the t-value limit of a Pareto chart of effects
 /// (Montgomery, *Design and Analysis of Experiments*, §6.5).
 pub fn t_critical(alpha: f64, df: usize) -> Option<f64> {

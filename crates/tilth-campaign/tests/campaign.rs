@@ -12,7 +12,7 @@ use tilth_campaign::{
 };
 
 mod common;
-use common::{factor_tables, tmp, PAPER_FACTORS};
+use common::{factor_tables, invocations, local, tmp, PAPER_FACTORS};
 
 const FAKE: &str = env!("CARGO_BIN_EXE_tilth-fake-sim");
 
@@ -41,23 +41,11 @@ fn setup(dir: &Path, extra: &str) -> Campaign {
     Campaign::create(&dir.join("campaign.toml"), &dir.join("c")).unwrap()
 }
 
-fn local(c: &Campaign) -> LocalExecutor {
-    LocalExecutor::from_spec(&c.cfg.executor, PathBuf::from("/nonexistent/tilth"))
-}
-
 fn finished(o: Outcome) -> CampaignResult {
     match o {
         Outcome::Finished(r) => *r,
         other => panic!("campaign did not finish: {other:?}"),
     }
-}
-
-fn invocations(c: &Campaign) -> Vec<String> {
-    std::fs::read_to_string(c.dir.join("invocations.log"))
-        .unwrap_or_default()
-        .lines()
-        .map(String::from)
-        .collect()
 }
 
 fn read_result(c: &Campaign) -> CampaignResult {

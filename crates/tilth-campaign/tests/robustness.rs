@@ -3,12 +3,12 @@
 //! as an uninterrupted one; lock files keep two commands out of one campaign directory and two
 //! processes out of one run directory, while different runs may execute at the same time.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use tilth_campaign::lock::{self, Holder};
-use tilth_campaign::{AdvanceOptions, Campaign, CampaignError, LocalExecutor, Outcome, RunState};
+use tilth_campaign::{AdvanceOptions, Campaign, CampaignError, Outcome, RunState};
 
 mod common;
-use common::{factor_tables, tmp, PAPER_FACTORS};
+use common::{factor_tables, invocations, local, tmp, PAPER_FACTORS};
 
 const FAKE: &str = env!("CARGO_BIN_EXE_tilth-fake-sim");
 
@@ -31,18 +31,6 @@ fn setup(dir: &Path) -> Campaign {
     .unwrap();
     std::fs::write(dir.join("campaign.toml"), campaign_toml()).unwrap();
     Campaign::create(&dir.join("campaign.toml"), &dir.join("c")).unwrap()
-}
-
-fn local(c: &Campaign) -> LocalExecutor {
-    LocalExecutor::from_spec(&c.cfg.executor, PathBuf::from("/nonexistent/tilth"))
-}
-
-fn invocations(c: &Campaign) -> Vec<String> {
-    std::fs::read_to_string(c.dir.join("invocations.log"))
-        .unwrap_or_default()
-        .lines()
-        .map(String::from)
-        .collect()
 }
 
 fn read(p: &Path) -> String {

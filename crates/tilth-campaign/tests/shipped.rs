@@ -17,8 +17,42 @@ fn the_paper_campaign_matches_the_paper_scenario() {
     let c = Campaign::create(file, &dir).unwrap();
     let base: toml::Value =
         toml::from_str(&std::fs::read_to_string(dir.join("base_scenario.toml")).unwrap()).unwrap();
-    for f in &c.cfg.factors {
-        let v = patch::get_number(&base, &f.path).unwrap();
+    assert_paper_values(&base, &c.cfg.factors);
+    let plan = tilth_campaign::plan::plan_text(&c.cfg, file).unwrap();
+    assert!(
+        plan.contains("3 factors: 17 runs") && plan.contains("Total runs: 34"),
+        "{plan}"
+    );
+}
+
+/// The reduced-scale campaign: the paper's eight factors and ranges on the shipped
+/// `calibration` scenario at the paper's calibrated values, its bed shared by every run.
+#[test]
+fn the_reduced_campaign_is_the_paper_campaign_on_the_calibration_scenario() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let paper = CampaignConfig::load(&root.join("campaigns/paper.toml")).unwrap();
+    let file = root.join("campaigns/reduced.toml");
+    let cfg = CampaignConfig::load(&file).unwrap();
+    assert_eq!(cfg.factors, paper.factors);
+    assert_eq!(cfg.screening, paper.screening);
+    assert_eq!(cfg.response_surface, paper.response_surface);
+    assert_eq!(cfg.candidates, paper.candidates);
+    let dir = std::env::temp_dir().join(format!("tilth-campaign-reduced-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let c = Campaign::create(&file, &dir).unwrap();
+    let base: toml::Value =
+        toml::from_str(&std::fs::read_to_string(dir.join("base_scenario.toml")).unwrap()).unwrap();
+    assert_eq!(base["name"].as_str(), Some("calibration"));
+    assert_paper_values(&base, &c.cfg.factors);
+    let bed = c.shared_bed().unwrap().expect("no factor touches the bed");
+    assert!(bed.ends_with("bed/bed.json"));
+}
+
+/// Every factor of the base scenario at the paper's calibrated value (C, E, G) or at its middle
+/// level (the others), SPEC §2.
+fn assert_paper_values(base: &toml::Value, factors: &[tilth_campaign::config::FactorSpec]) {
+    for f in factors {
+        let v = patch::get_number(base, &f.path).unwrap();
         let expect = match f.name.as_str() {
             "C" => 0.09,
             "E" => 0.81,
@@ -31,9 +65,4 @@ fn the_paper_campaign_matches_the_paper_scenario() {
             f.path
         );
     }
-    let plan = tilth_campaign::plan::plan_text(&c.cfg, file).unwrap();
-    assert!(
-        plan.contains("3 factors: 17 runs") && plan.contains("Total runs: 34"),
-        "{plan}"
-    );
 }

@@ -94,20 +94,34 @@ fn refinement_rounds_shrink_the_box_and_an_unmet_tolerance_is_said_plainly() {
 fn an_unreachable_target_is_reported_with_the_reachable_range() {
     let c = campaign("unreachable", "target = 10.0");
     let r = finish(&c, fake_sim::simulate);
-    assert!(r.chosen.is_none() && !r.within_tolerance);
+    assert!(!r.within_tolerance);
     let (lo, hi) = r.rounds[0].reachable.unwrap();
     // Eq. (6) over the cube: the maximum is at a corner, about 4.9 kg.
     assert!(hi > 4.5 && hi < 5.3 && lo < 3.0, "[{lo}, {hi}]");
     assert!(
-        r.conclusion.contains("outside the range") && r.conclusion.contains("widen"),
+        r.conclusion.contains("outside the range")
+            && r.conclusion.contains("nearest")
+            && r.conclusion.contains("widen"),
         "{}",
         r.conclusion
     );
-    assert!(std::fs::read_to_string(c.dir.join("report.md"))
-        .unwrap()
-        .contains("outside the range"));
-    // No verification stage was made.
-    assert!(!c.run_dir("verify-001").exists());
+    let report = std::fs::read_to_string(c.dir.join("report.md")).unwrap();
+    assert!(report.contains("outside the range") && report.contains("out of reach"));
+    // The reachable point nearest the target — the model's maximum — is verified, once, and
+    // chosen with its honest error.
+    let cands = &r.rounds[0].candidates;
+    assert_eq!(cands.len(), 1);
+    assert!(
+        (cands[0].predicted - hi).abs() < 1e-9 * hi,
+        "{}",
+        cands[0].predicted
+    );
+    assert!(c.run_dir("verify-001").join("summary.json").exists());
+    assert!(!c.run_dir("verify-002").exists());
+    let ch = r.chosen.expect("the nearest set is chosen");
+    assert_eq!(ch.run, "verify-001");
+    assert!((ch.relative_error - (ch.verified - 10.0).abs() / 10.0).abs() < 1e-12);
+    assert!(ch.relative_error > 0.4, "{}", ch.relative_error);
 }
 
 #[test]

@@ -139,7 +139,7 @@ pub fn world(s: &Scenario) -> Result<World, DemError> {
     for w in bin_walls(s, &domain)? {
         world.add_wall(w)?;
     }
-    for p in &s.particles {
+    for p in s.particles.iter().chain(&s.file_particles) {
         let id = world.add_particle(
             DVec3::from_array(p.position),
             p.radius,

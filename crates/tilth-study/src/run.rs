@@ -100,6 +100,8 @@ struct Plan {
     part_index: Vec<Vec<usize>>,
     part_names: Vec<String>,
     region_names: Vec<String>,
+    /// Steel surface area of each region over all parts and bodies (m², both faces of a plate).
+    region_area: Vec<f64>,
     /// Body whose torque about its rotation axis is reported (the rotor), and that axis.
     rotor: Option<(usize, DVec3)>,
     shell_distance: f64,
@@ -113,6 +115,7 @@ fn plan(s: &Scenario, world: &mut World) -> Result<Plan, RunError> {
     let mut part_index = Vec::new();
     let mut part_names: Vec<String> = Vec::new();
     let mut region_names: Vec<String> = Vec::new();
+    let mut region_area: Vec<f64> = Vec::new();
     let mut rotor = None;
     for (b, body) in world.bodies().iter().enumerate() {
         let mut idx = Vec::new();
@@ -125,9 +128,17 @@ fn plan(s: &Scenario, world: &mut World) -> Result<Plan, RunError> {
                 }
             };
             idx.push(k);
-            for r in part.mesh.region_names() {
-                if r != "surface" && !region_names.contains(r) {
-                    region_names.push(r.clone());
+            for (k, r) in part.mesh.region_names().iter().enumerate() {
+                if r == "surface" {
+                    continue;
+                }
+                let area = part.mesh.region_area(k as u16);
+                match region_names.iter().position(|n| n == r) {
+                    Some(j) => region_area[j] += area,
+                    None => {
+                        region_names.push(r.clone());
+                        region_area.push(area);
+                    }
                 }
             }
         }
@@ -176,6 +187,7 @@ fn plan(s: &Scenario, world: &mut World) -> Result<Plan, RunError> {
         part_index,
         part_names,
         region_names,
+        region_area,
         rotor,
         shell_distance: s.sensors.shell_distance,
         pictures,
@@ -704,8 +716,20 @@ fn run_loop(
         for (name, &c) in plan.part_names.iter().zip(&r.adhered_by_part) {
             summary.responses.adhered_by_part.insert(name.clone(), c);
         }
-        for (name, &c) in plan.region_names.iter().zip(&r.adhered_by_region) {
+        for ((name, &c), &a) in plan
+            .region_names
+            .iter()
+            .zip(&r.adhered_by_region)
+            .zip(&plan.region_area)
+        {
             summary.responses.adhered_by_region.insert(name.clone(), c);
+            summary.responses.region_area_m2.insert(name.clone(), a);
+            if a > 0.0 {
+                summary
+                    .responses
+                    .adhered_per_m2_by_region
+                    .insert(name.clone(), c as f64 / a);
+            }
         }
         summary.responses.adhered_count = r.adhered.iter().filter(|&&a| a).count() as u64;
         for (name, &c) in plan.zone_names.iter().zip(&r.adhered_by_zone) {

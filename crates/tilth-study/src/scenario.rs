@@ -74,6 +74,16 @@ pub struct Scenario {
     /// Explicitly placed particles (drop, collision, incline tests), in addition to or instead of a bed.
     #[serde(default)]
     pub particles: Vec<ParticleSpec>,
+    /// A CSV file of more particles, read when the scenario is loaded (path as written, from the
+    /// working directory, like `bed.file`). A header row names the columns, in any order:
+    /// `x,y,z,radius,material` (m, m, m, m, material name) are required, `vx,vy,vz` (m/s) and
+    /// `wx,wy,wz` (rad/s) optional (0 when absent). Each row is checked as a `[[particles]]`
+    /// entry; errors name the file's line.
+    #[serde(default)]
+    pub particles_file: Option<String>,
+    /// The particles read from `particles_file` (not written back: the file is the record).
+    #[serde(skip)]
+    pub file_particles: Vec<ParticleSpec>,
     /// Tools (moving geometry).
     #[serde(default)]
     pub tools: Vec<ToolSpec>,
@@ -115,10 +125,21 @@ pub struct TimeSpec {
     /// `tilth_study::relax`).
     #[serde(default = "default_relax_time")]
     pub relax_time: f64,
+    /// Speed (m/s) of the random velocities, seeded by `seed`, that the bed's particles start
+    /// the relaxation with; 0 = none. Runs that load one saved bed (`bed.file`, a campaign's
+    /// shared bed) with different seeds are then real replicates: the relaxation settles each
+    /// into its own state of the same bed. Default 0.01 m/s, well below the tool's speeds
+    /// (≈ 0.6–3.9 m/s); ignored when `relax_time` is 0.
+    #[serde(default = "default_relax_jitter")]
+    pub relax_jitter: f64,
 }
 
 fn default_relax_time() -> f64 {
     0.03
+}
+
+fn default_relax_jitter() -> f64 {
+    0.01
 }
 
 /// A bulk material (SPEC §2).
@@ -486,10 +507,23 @@ fn default_geometry_overlap() -> f64 {
 impl Scenario {
     /// Parse and validate. `origin` names the source in messages (a path or `built-in NAME`).
     pub fn from_toml_str(text: &str, origin: &str) -> Result<Scenario, ScenarioError> {
-        let scenario: Scenario = toml::from_str(text).map_err(|e| ScenarioError::Parse {
+        let mut scenario: Scenario = toml::from_str(text).map_err(|e| ScenarioError::Parse {
             origin: origin.to_string(),
             message: e.to_string(),
         })?;
+        if let Some(file) = &scenario.particles_file {
+            scenario.file_particles =
+                read_particles_csv(std::path::Path::new(file)).map_err(|(value, allowed)| {
+                    ScenarioError::Invalid {
+                        origin: origin.to_string(),
+                        errors: vec![FieldError {
+                            field: "particles_file".into(),
+                            value,
+                            allowed,
+                        }],
+                    }
+                })?;
+        }
         let errors = scenario.validate();
         if errors.is_empty() {
             Ok(scenario)
@@ -518,4 +552,68 @@ impl Scenario {
         let (a, b) = key.split_once('-')?;
         (!a.is_empty() && !b.is_empty()).then_some((a, b))
     }
+}
+
+/// Particles from a CSV file (see [`Scenario::particles_file`]); an error is (value, allowed)
+/// for the field `particles_file`, naming the file, line and column.
+pub fn read_particles_csv(path: &std::path::Path) -> Result<Vec<ParticleSpec>, (String, String)> {
+    let name = path.display().to_string();
+    let mut rd = csv::ReaderBuilder::new()
+        .trim(csv::Trim::All)
+        .from_path(path)
+        .map_err(|e| (name.clone(), format!("a readable CSV file ({e})")))?;
+    let header: Vec<String> = rd
+        .headers()
+        .map_err(|e| (name.clone(), format!("a CSV header row ({e})")))?
+        .iter()
+        .map(str::to_string)
+        .collect();
+    const KNOWN: [&str; 11] = [
+        "x", "y", "z", "vx", "vy", "vz", "wx", "wy", "wz", "radius", "material",
+    ];
+    if let Some(bad) = header.iter().find(|h| !KNOWN.contains(&h.as_str())) {
+        return Err((
+            format!("{name}: column `{bad}`"),
+            format!("columns among {}", KNOWN.join(",")),
+        ));
+    }
+    let col = |k: &str| header.iter().position(|h| h == k);
+    for k in ["x", "y", "z", "radius", "material"] {
+        if col(k).is_none() {
+            return Err((
+                format!("{name}: header {}", header.join(",")),
+                format!("a column `{k}` (required: x,y,z,radius,material)"),
+            ));
+        }
+    }
+    let mut out = Vec::new();
+    for (i, rec) in rd.records().enumerate() {
+        let line = i + 2;
+        let rec = rec.map_err(|e| (format!("{name} line {line}"), format!("a CSV row ({e})")))?;
+        let num = |k: &str| -> Result<f64, (String, String)> {
+            match col(k) {
+                None => Ok(0.0),
+                Some(c) => {
+                    let t = rec.get(c).unwrap_or("");
+                    t.parse::<f64>().map_err(|_| {
+                        (
+                            format!("{name} line {line} column {k}: `{t}`"),
+                            "a number (SI units: m, m/s, rad/s)".into(),
+                        )
+                    })
+                }
+            }
+        };
+        out.push(ParticleSpec {
+            position: [num("x")?, num("y")?, num("z")?],
+            velocity: [num("vx")?, num("vy")?, num("vz")?],
+            angular_velocity: [num("wx")?, num("wy")?, num("wz")?],
+            radius: num("radius")?,
+            material: rec
+                .get(col("material").expect("checked"))
+                .unwrap_or("")
+                .to_string(),
+        });
+    }
+    Ok(out)
 }

@@ -7,6 +7,10 @@ pub const SHIPPED: &[(&str, &str)] = &[
     ("tiny", include_str!("../../../scenarios/tiny.toml")),
     ("paper", include_str!("../../../scenarios/paper.toml")),
     ("drop", include_str!("../../../scenarios/drop.toml")),
+    (
+        "calibration",
+        include_str!("../../../scenarios/calibration.toml"),
+    ),
 ];
 
 /// The TOML text of a shipped scenario.

@@ -95,6 +95,13 @@ pub fn scenario(s: &Scenario) -> Vec<FieldError> {
     c.half_open("time.step_fraction", t.step_fraction, 0.0, 1.0);
     c.positive("time.duration", t.duration);
     c.non_negative("time.relax_time", t.relax_time);
+    if !(t.relax_jitter >= 0.0 && t.relax_jitter <= 0.1) {
+        c.push(
+            "time.relax_jitter",
+            t.relax_jitter,
+            "0..=0.1 m/s (a stir well below the tool's speeds)",
+        );
+    }
     c.positive("time.save_interval", t.save_interval);
     if t.save_interval.is_finite() && t.duration.is_finite() && t.save_interval > t.duration {
         c.push(
@@ -270,9 +277,21 @@ pub fn scenario(s: &Scenario) -> Vec<FieldError> {
         c.non_negative("bed.settle_time", bed.settle_time);
     }
 
-    // explicit particles
-    for (i, p) in s.particles.iter().enumerate() {
-        let f = |k: &str| format!("particles[{i}].{k}");
+    // explicit particles, inline and from the CSV file (its data rows start at line 2)
+    let file = s.particles_file.as_deref().unwrap_or("");
+    let listed = s
+        .particles
+        .iter()
+        .enumerate()
+        .map(|(i, p)| (format!("particles[{i}]"), p))
+        .chain(
+            s.file_particles
+                .iter()
+                .enumerate()
+                .map(|(i, p)| (format!("particles_file ({file} line {})", i + 2), p)),
+        );
+    for (name, p) in listed {
+        let f = |k: &str| format!("{name}.{k}");
         c.positive(&f("radius"), p.radius);
         c.material(&f("material"), &p.material, s);
         c.finite3(&f("velocity"), p.velocity);
@@ -291,11 +310,11 @@ pub fn scenario(s: &Scenario) -> Vec<FieldError> {
             );
         }
     }
-    if s.bed.is_none() && s.particles.is_empty() {
+    if s.bed.is_none() && s.particles.is_empty() && s.file_particles.is_empty() {
         c.push(
             "bed",
             "missing",
-            "a [bed] or at least one [[particles]] entry",
+            "a [bed], at least one [[particles]] entry or a particles_file",
         );
     }
 

@@ -218,3 +218,51 @@ fn bed_saved_without_calibration_fields_loads() {
     assert!(!b.report.calibrated && b.report.trials.is_empty() && b.report.warnings.is_empty());
     assert_eq!(b.report.trial_bin, None);
 }
+
+struct Quiet;
+impl tilth_study::run::Observer for Quiet {
+    fn message(&mut self, _: &str) {}
+    fn progress(&mut self, _: &tilth_study::run::Progress) {}
+}
+
+/// Runs that load one saved bed are replicates only if the relaxation differs between seeds:
+/// the stir (`time.relax_jitter`) is drawn from the seed, so the same seed gives the same
+/// relaxed bed bit for bit, another seed another one, and no stir gives the same bed for any
+/// seed. The stir only perturbs: every particle stays within a fraction of its radius of the
+/// unstirred relaxation, and none is lost.
+#[test]
+fn relaxation_of_one_saved_bed_is_stirred_by_the_seed() {
+    let s = small_bed_scenario(7);
+    let bed = bed::make(&s, SettleFriction::Fixed(0.0)).unwrap();
+    let relax = |seed: u64, jitter: f64| {
+        let mut t = s.clone();
+        t.seed = seed;
+        t.time.relax_time = 0.01;
+        t.time.relax_jitter = jitter;
+        tilth_study::relax::relax(&t, &bed, &mut Quiet)
+            .unwrap()
+            .positions
+    };
+    let a = relax(1, 0.01);
+    assert_eq!(a, relax(1, 0.01), "same seed, same relaxed bed");
+    let c = relax(2, 0.01);
+    assert_ne!(a, c, "another seed must give another replicate");
+    let still = relax(1, 0.0);
+    assert_eq!(
+        still,
+        relax(2, 0.0),
+        "without the stir the seed plays no part"
+    );
+    let r = bed.radii[0];
+    let worst = a
+        .iter()
+        .zip(&still)
+        .map(|(p, q)| {
+            let d = [p[0] - q[0], p[1] - q[1], p[2] - q[2]];
+            (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt()
+        })
+        .fold(0.0, f64::max);
+    assert_eq!(a.len(), bed.positions.len());
+    // 0.01 m/s for 0.01 s moves a free particle 0.1 mm = 0.025 R; in the packing less.
+    assert!(worst < 0.1 * r, "the stir moved a particle {worst:.2e} m");
+}

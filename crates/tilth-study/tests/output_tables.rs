@@ -280,6 +280,16 @@ fn summary() -> Summary {
             ("lengthwise".to_string(), 1000),
         ]
         .into(),
+        region_area_m2: [
+            ("sidelong".to_string(), 0.02),
+            ("lengthwise".to_string(), 0.04),
+        ]
+        .into(),
+        adhered_per_m2_by_region: [
+            ("sidelong".to_string(), 1.0e5),
+            ("lengthwise".to_string(), 2.5e4),
+        ]
+        .into(),
         adhered_by_zone: [
             ("upper".to_string(), 2605),
             ("middle".to_string(), 771),
@@ -342,6 +352,16 @@ fn summary_json_has_stable_keys_and_round_trips() {
     bad.responses.shell_mass_kg = f64::NAN;
     let e = bad.write(&dir.join("bad.json")).unwrap_err();
     assert!(e.to_string().contains("responses.shell_mass_kg"), "{e}");
+    let mut bad = s.clone();
+    bad.responses
+        .adhered_per_m2_by_region
+        .insert("sidelong".into(), f64::INFINITY);
+    let e = bad.write(&dir.join("bad.json")).unwrap_err();
+    assert!(
+        e.to_string()
+            .contains("responses.adhered_per_m2_by_region.sidelong"),
+        "{e}"
+    );
     assert_eq!(entries(&dir), ["summary.json"]);
     std::fs::write(dir.join("typo.json"), text.replace("\"seed\"", "\"sead\"")).unwrap();
     assert!(Summary::read(&dir.join("typo.json"))

@@ -228,3 +228,84 @@ fn unknown_tool_keys_are_refused() {
         other => panic!("{other:?}"),
     }
 }
+
+/// Particles from a CSV file (`particles_file`) are the same particles as the inline
+/// `[[particles]]` entries they transcribe: the two scenarios build worlds that step to
+/// bit-identical states. Columns come in any order, optional ones default to 0, and a bad row
+/// is refused naming the file, the line and the column or field.
+#[test]
+fn particles_from_csv_equal_the_inline_list_and_bad_rows_name_their_line() {
+    let dir = std::env::temp_dir().join(format!("tilth-particles-csv-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let inline = drop_with(
+        "[[particles]]\nposition = [0.025, 0.025, 0.03]\nradius = 0.004\nmaterial = \"soil\"\n",
+        "[[particles]]\nposition = [0.02, 0.025, 0.03]\nvelocity = [0.1, 0.0, -0.2]\nradius = 0.004\nmaterial = \"soil\"\n\
+         [[particles]]\nposition = [0.03, 0.025, 0.012]\nangular_velocity = [0.0, 5.0, 0.0]\nradius = 0.0035\nmaterial = \"soil\"\n",
+    );
+    let csv = dir.join("particles.csv");
+    std::fs::write(
+        &csv,
+        "material, radius, x, y, z, vx, vz, wy\nsoil, 0.004, 0.02, 0.025, 0.03, 0.1, -0.2, 0\n\
+         soil, 0.0035, 0.03, 0.025, 0.012, 0, 0, 5.0\n",
+    )
+    .unwrap();
+    // `particles_file` is a top-level key: first in the file, before any table.
+    let from_file = format!(
+        "particles_file = {:?}\n{}",
+        csv.display().to_string(),
+        drop_with(
+            "[[particles]]\nposition = [0.025, 0.025, 0.03]\nradius = 0.004\nmaterial = \"soil\"\n",
+            "",
+        )
+    );
+    let a = Scenario::from_toml_str(&inline, "inline").unwrap();
+    let b = Scenario::from_toml_str(&from_file, "csv").unwrap();
+    assert_eq!(b.file_particles, a.particles);
+    let run = |s: &Scenario| {
+        let mut w = tilth_study::build::world(s).unwrap();
+        w.run(1e-5, 2000).unwrap();
+        let p = w.particles();
+        (p.pos.clone(), p.vel.clone(), p.omega.clone())
+    };
+    assert_eq!(run(&a), run(&b), "the same particles, the same motion");
+
+    let bad = |rows: &str| {
+        std::fs::write(&csv, rows).unwrap();
+        match Scenario::from_toml_str(&from_file, "csv") {
+            Err(ScenarioError::Invalid { errors, .. }) => errors
+                .into_iter()
+                .map(|e| format!("{} = {}: {}", e.field, e.value, e.allowed))
+                .collect::<Vec<_>>()
+                .join("; "),
+            other => panic!("expected an error, got {other:?}"),
+        }
+    };
+    let e = bad("x,y,z,radius\n0.02,0.025,0.03,0.004\n");
+    assert!(
+        e.contains("particles_file") && e.contains("`material`"),
+        "{e}"
+    );
+    let e = bad("x,y,z,radius,material\n0.02,0.025,0.03,0.004,soil\n0.02,0.025,zero,0.004,soil\n");
+    assert!(e.contains("line 3 column z: `zero`"), "{e}");
+    let e = bad("x,y,z,radius,material,colour\n0.02,0.025,0.03,0.004,soil,red\n");
+    assert!(e.contains("column `colour`"), "{e}");
+    let e = bad("x,y,z,radius,material\n0.02,0.025,0.03,0.004,soil\n0.02,0.025,0.03,-0.004,clay\n");
+    assert!(
+        e.contains("line 3).radius") && e.contains("line 3).material"),
+        "{e}"
+    );
+    std::fs::remove_file(&csv).unwrap();
+    let e = bad_missing(&from_file);
+    assert!(
+        e.contains("particles_file") && e.contains("readable CSV"),
+        "{e}"
+    );
+}
+
+fn bad_missing(text: &str) -> String {
+    match Scenario::from_toml_str(text, "csv") {
+        Err(e) => e.to_string(),
+        Ok(_) => panic!("a missing file must be refused"),
+    }
+}

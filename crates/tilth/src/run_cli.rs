@@ -147,6 +147,22 @@ pub fn run_cmd(args: RunArgs) -> anyhow::Result<()> {
                 "adhered mass {:.6} kg ({} particles), contact mass {:.6} kg",
                 r.adhered_mass_kg, r.adhered_count, r.contact_mass_kg
             );
+            if !r.adhered_by_part.is_empty() {
+                let parts: Vec<String> = r
+                    .adhered_by_part
+                    .iter()
+                    .map(|(p, c)| format!("{p} {c}"))
+                    .collect();
+                println!("  adhered by part: {}", parts.join(", "));
+            }
+            for (region, c) in &r.adhered_by_region {
+                match (r.region_area_m2.get(region), r.adhered_per_m2_by_region.get(region)) {
+                    (Some(a), Some(per)) => println!(
+                        "  adhered on blade region {region}: {c} particles on {a:.5} m² = {per:.0} per m²"
+                    ),
+                    _ => println!("  adhered on blade region {region}: {c} particles"),
+                }
+            }
             for (zone, c) in &r.adhered_by_zone {
                 println!("  adhered from {zone}: {c}");
             }

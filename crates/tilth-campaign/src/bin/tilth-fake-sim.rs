@@ -4,7 +4,8 @@
 //! Usage: `tilth-fake-sim RUN_DIR [--resume]` or
 //! `tilth-fake-sim run RUN_DIR/scenario.toml --out RUN_DIR [--resume]`;
 //! and, standing in for `tilth calibrate run-one` in Slurm array tasks (the real-Slurm test),
-//! `tilth-fake-sim calibrate run-one CAMPAIGN_DIR --stage STAGE --index I`.
+//! `tilth-fake-sim calibrate run-one CAMPAIGN_DIR --stage STAGE --index I`; and
+//! `tilth-fake-sim bed make SCENARIO --out FILE`, a stand-in for a campaign's shared bed.
 
 use std::path::{Path, PathBuf};
 
@@ -41,6 +42,13 @@ fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let result = if args.first().map(String::as_str) == Some("calibrate") {
         run_one(&args)
+    } else if args.first().map(String::as_str) == Some("bed") {
+        match (args.get(2), flag(&args, "--out")) {
+            (Some(scenario), Some(out)) => {
+                tilth_campaign::fake_sim::make_bed(Path::new(scenario), Path::new(&out))
+            }
+            _ => Err("usage: tilth-fake-sim bed make SCENARIO --out FILE".into()),
+        }
     } else {
         let dir = match args.iter().position(|a| a == "--out") {
             Some(i) => args.get(i + 1).cloned(),

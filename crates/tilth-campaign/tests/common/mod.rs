@@ -38,3 +38,18 @@ pub fn factor_tables(factors: &[(&str, &str, f64, f64)]) -> String {
     }
     s
 }
+
+/// The campaign's local executor; the simulator is the command of the campaign file (the test
+/// double), so `{exe}` names nothing that runs.
+pub fn local(c: &tilth_campaign::Campaign) -> tilth_campaign::LocalExecutor {
+    tilth_campaign::LocalExecutor::from_spec(&c.cfg.executor, PathBuf::from("/nonexistent/tilth"))
+}
+
+/// The lines of the test double's `invocations.log` in the campaign directory, in order.
+pub fn invocations(c: &tilth_campaign::Campaign) -> Vec<String> {
+    std::fs::read_to_string(c.dir.join("invocations.log"))
+        .unwrap_or_default()
+        .lines()
+        .map(String::from)
+        .collect()
+}

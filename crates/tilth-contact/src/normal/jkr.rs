@@ -236,14 +236,25 @@ impl Jkr {
 ///    root and the point (the tangent lies below the graph), so the iterates decrease
 ///    monotonically to x_r and the steps f/f′ are positive and decreasing.
 ///
-/// The loop therefore stops when a step is no longer positive and smaller than the previous one:
-/// then rounding dominates and x is the root to machine precision. The convergence is quadratic
+/// The loop therefore stops when a step is no longer positive and smaller than the previous one
+/// (then rounding dominates), or earlier once quadratic convergence makes the next step
+/// negligible ([`NEWTON_REL_TOL`]): either way x is the root to machine precision. The convergence is quadratic
 /// except near a double root (δ at the minimum of δ(a), beyond the cut-off), where it is at worst
 /// linear with rate ½ — well under the 200-step guard, which a debug build asserts is never hit.
 #[inline]
 pub fn largest_quartic_root(p: f64, q: f64) -> f64 {
     newton_from(p, q, p.cbrt() + q.abs().sqrt().sqrt())
 }
+
+/// Relative step size at which [`newton_from`] stops. The iterates converge quadratically: after
+/// a step s the error left is e ≈ K s² with K = f''/(2f') = 6x²/(4x³ − p), and on the stable
+/// branch inside the cut-off (s³ ≥ 0.32, see the module notes) K·x ≤ 13. A step s ≤ 10⁻⁸ x
+/// therefore leaves e/x ≤ 1.3 × 10⁻¹⁵, machine precision, and saves the last Newton step (a
+/// division) that would only show that the step no longer shrinks. A warm start from the
+/// previous step's √a (f32, ≈ 10⁻⁷) then takes two steps. The stop also asks the step to have
+/// shrunk a thousandfold (quadratic convergence): near a double root, where convergence is
+/// linear, the loop runs on to the rounding limit as before.
+const NEWTON_REL_TOL: f64 = 1e-8;
 
 /// Newton's method for x⁴ − p x − q from `x0` = p^{1/3} + |q|^{1/4} (see [`largest_quartic_root`]).
 #[inline]
@@ -260,6 +271,9 @@ fn newton_from(p: f64, q: f64, x0: f64) -> f64 {
             return x;
         }
         x -= step;
+        if step <= NEWTON_REL_TOL * x && step * 1e3 <= prev {
+            return x;
+        }
         prev = step;
         iterations += 1;
     }

@@ -27,6 +27,13 @@ pub struct Responses {
     pub adhered_by_part: BTreeMap<String, u64>,
     /// Adhered particles by blade region (`lengthwise`, `sidelong`).
     pub adhered_by_region: BTreeMap<String, u64>,
+    /// Steel surface area of each blade region over all blades (m², both faces of the plate).
+    #[serde(default)]
+    pub region_area_m2: BTreeMap<String, f64>,
+    /// Adhered particles per unit area of each blade region (1/m²): `adhered_by_region` over
+    /// `region_area_m2`, the paper's comparison of the lengthwise and sidelong sections.
+    #[serde(default)]
+    pub adhered_per_m2_by_region: BTreeMap<String, f64>,
     /// Adhered particles by zone of origin (`S1` … `S9`).
     pub adhered_by_zone: BTreeMap<String, u64>,
 }
@@ -121,6 +128,25 @@ impl Summary {
         for (field, v) in fields {
             if !v.is_finite() {
                 return Err(OutputError::invalid("summary", field, v, "a finite number"));
+            }
+        }
+        for (map, values) in [
+            ("responses.region_area_m2", &r.region_area_m2),
+            (
+                "responses.adhered_per_m2_by_region",
+                &r.adhered_per_m2_by_region,
+            ),
+        ] {
+            for (k, &v) in values {
+                if !v.is_finite() {
+                    let field = format!("{map}.{k}");
+                    return Err(OutputError::invalid(
+                        "summary",
+                        &field,
+                        v,
+                        "a finite number",
+                    ));
+                }
             }
         }
         Ok(())
