@@ -1029,7 +1029,6 @@ impl Campaign {
                 // Out of reach: verify the reachable point nearest the target instead, so the
                 // campaign still ends with a simulated set and its error (and says why).
                 Some(r) => {
-                    out.reachable = Some(r);
                     let mut o =
                         stats::nearest_to_target(&m, self.cfg.target, r, self.cfg.seeds.optimize)?;
                     o.reachable_min = r.0;

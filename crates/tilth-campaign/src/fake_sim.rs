@@ -111,6 +111,18 @@ fn kill_self() -> ! {
     std::process::abort()
 }
 
+/// Append `line` to `invocations.log` of the campaign directory `campaign`, in one write(2):
+/// with O_APPEND, the lines of concurrent runs do not interleave.
+fn log_invocation(campaign: &Path, line: &str) {
+    if let Ok(mut f) = std::fs::OpenOptions::new()
+        .create(true)
+        .append(true)
+        .open(campaign.join("invocations.log"))
+    {
+        let _ = f.write_all(format!("{line}\n").as_bytes());
+    }
+}
+
 /// Stand-in for `tilth bed make SCENARIO --out FILE` (a campaign's shared bed): writes a small
 /// JSON file naming the scenario's seed — not a bed — and appends `bed` to `invocations.log` of
 /// the campaign directory (two levels above `file`, `CAMPAIGN/bed/bed.json`). Fails, writing
@@ -118,13 +130,7 @@ fn kill_self() -> ! {
 pub fn make_bed(scenario: &Path, file: &Path) -> Result<(), String> {
     let campaign = file.parent().and_then(Path::parent);
     if let Some(c) = campaign {
-        if let Ok(mut f) = std::fs::OpenOptions::new()
-            .create(true)
-            .append(true)
-            .open(c.join("invocations.log"))
-        {
-            let _ = f.write_all(b"bed\n");
-        }
+        log_invocation(c, "bed");
         if listed(Some(c), "fake-fail.txt", "bed") {
             return Err("fake failure of the bed (listed in fake-fail.txt)".into());
         }
@@ -153,15 +159,10 @@ pub fn simulate_with(dir: &Path, resume: bool) -> Result<(), String> {
         .unwrap_or_default();
     let campaign = dir.parent().and_then(Path::parent);
     if let Some(c) = campaign {
-        if let Ok(mut f) = std::fs::OpenOptions::new()
-            .create(true)
-            .append(true)
-            .open(c.join("invocations.log"))
-        {
-            // one write(2) per line: with O_APPEND, concurrent runs' lines do not interleave
-            let line = format!("{name}{}\n", if resume { " resumed" } else { "" });
-            let _ = f.write_all(line.as_bytes());
-        }
+        log_invocation(
+            c,
+            &format!("{name}{}", if resume { " resumed" } else { "" }),
+        );
         if listed(Some(c), "fake-fail.txt", &name) {
             return Err(format!("fake failure of {name} (listed in fake-fail.txt)"));
         }

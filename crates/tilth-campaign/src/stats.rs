@@ -85,13 +85,19 @@ pub fn fit(
     Ok((m, a))
 }
 
-/// Solutions of ŷ(x) = `target` inside the coded box [−1, 1]ᵏ: up to `n` distinct ones from
-/// seeded starts, nearest the centre first (Design-Expert's numerical optimisation).
-pub fn solve_target(m: &FittedModel, target: f64, n: usize, seed: u64) -> Result<Optimization> {
+/// The campaign's optimiser settings: up to `n` solutions from 200 seeded starts in the box.
+fn search_options(m: &FittedModel, n: usize, seed: u64) -> OptimizeOptions {
     let mut opts = OptimizeOptions::new(m.spec.n_factors());
     opts.solutions = n;
     opts.seed = seed;
     opts.starts = 200;
+    opts
+}
+
+/// Solutions of ŷ(x) = `target` inside the coded box [−1, 1]ᵏ: up to `n` distinct ones from
+/// seeded starts, nearest the centre first (Design-Expert's numerical optimisation).
+pub fn solve_target(m: &FittedModel, target: f64, n: usize, seed: u64) -> Result<Optimization> {
+    let mut opts = search_options(m, n, seed);
     opts.min_distance = 0.1;
     tilth_doe::optimize(m, Goal::Target { value: target }, &opts).map_err(CampaignError::doe(
         "solving the response surface for the target",
@@ -107,10 +113,7 @@ pub fn nearest_to_target(
     reachable: (f64, f64),
     seed: u64,
 ) -> Result<Optimization> {
-    let mut opts = OptimizeOptions::new(m.spec.n_factors());
-    opts.solutions = 1;
-    opts.seed = seed;
-    opts.starts = 200;
+    let opts = search_options(m, 1, seed);
     let goal = if target > reachable.1 {
         Goal::Maximize
     } else {
