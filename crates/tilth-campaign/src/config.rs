@@ -89,8 +89,11 @@ pub struct CampaignConfig {
 
 /// The soil bed shared by the campaign's runs: made once, before the first stage, into
 /// `bed/bed.json` of the campaign directory, and set as `bed.file` in every run's scenario.
-/// Each run still relaxes it under its own contact law, stirred by its own seed
-/// (`time.relax_jitter`), so replicates differ as separate soil preparations do.
+/// The bed is consolidated under the base scenario's contact law (`bed.consolidate`), so its
+/// bulk density is the target for the base parameters; each run still relaxes it under its own
+/// contact law, stirred by its own seed (`time.relax_jitter`), so replicates differ as separate
+/// soil preparations do and a run with other cohesion settles a little denser or looser, as a
+/// soil of that cohesion would.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SharedBedSpec {

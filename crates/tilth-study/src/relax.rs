@@ -1,8 +1,10 @@
 //! Relaxing a saved bed under the run's own contact law before tillage starts.
 //!
-//! A bed is settled once with a cohesionless packing law and shared by runs with different
-//! contact parameters (SPEC §5). When a run switches JKR cohesion on, every bed contact snaps
-//! from its packing overlap (≈ 0.02 R) to the JKR equilibrium δ₀ = a₀²/(3R*),
+//! A bed is settled once with a cohesionless packing law, consolidated under the scenario's
+//! own law ([`crate::bed::consolidation`]) and shared by runs with different contact
+//! parameters (SPEC §5). When a run's law differs from the one the bed was consolidated with —
+//! another surface energy in a campaign, or a bed made with `bed.consolidate = false` — its
+//! contacts move from their old overlap to the new JKR equilibrium δ₀ = a₀²/(3R*),
 //! a₀³ = 9πγR*²/E* (≈ 0.12 R at γ = 61.55 J/m², 0.16 R at 100 J/m²), all at once. Near the
 //! JKR cut-off −δc the force–overlap curve is very steep (on the stable branch a is just above
 //! the turning point of δ(a)), so this synchronous snap-in needs a shorter step than the

@@ -466,21 +466,20 @@ fn fresh_world(s: &Scenario, dir: &Path, obs: &mut dyn Observer) -> Result<World
                 b
             }
             None => {
-                obs.message("making the soil bed (insert, settle, trim) …");
+                obs.message("making the soil bed (insert, settle, consolidate, trim) …");
                 bed::make(s, bed::SettleFriction::Auto)?
             }
         };
         let r = &bed.report;
         obs.message(&format!(
             "bed: {} particles, bulk density {:.1} kg/m³ (target {:.1}), solid fraction {:.3}, \
-             coordination number {:.2}, settle friction {:.4}{}",
+             coordination number {:.2}, {}",
             r.particles,
             r.bulk_density,
             r.target_bulk_density,
             r.solid_fraction,
             r.coordination_number,
-            r.settle_friction,
-            if r.calibrated { " (calibrated)" } else { "" }
+            r.packing_text()
         ));
         for w in &r.warnings {
             obs.message(&format!("warning: {w}"));

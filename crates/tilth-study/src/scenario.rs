@@ -287,6 +287,15 @@ pub struct BedSpec {
     /// Settling time under gravity after insertion, s.
     #[serde(default = "default_settle_time")]
     pub settle_time: f64,
+    /// Consolidate the settled pack under the scenario's own contact laws before trimming, so
+    /// that the bed's bulk density is that of the soil the run tills (a JKR soil sinks several
+    /// per cent when its cohesion switches on); needed for the compaction lid. Default true.
+    #[serde(default = "default_true")]
+    pub consolidate: bool,
+}
+
+fn default_true() -> bool {
+    true
 }
 
 fn default_settle_time() -> f64 {

@@ -252,16 +252,19 @@ pub fn scenario(s: &Scenario) -> Vec<FieldError> {
         }
         c.positive("bed.bulk_density", bed.bulk_density);
         if let Some(m) = s.materials.get(&bed.material) {
-            // a random packing of spheres cannot exceed ~0.64 solid fraction
+            // no packing of equal spheres exceeds Kepler's π/√18 ≈ 0.7405 solid fraction
+            // (settling reaches ~0.64, random close packing; the compaction lid goes beyond)
             let phi = bed.bulk_density / m.density;
-            if phi.is_finite() && phi > 0.64 {
+            let kepler = std::f64::consts::PI / 18f64.sqrt();
+            if phi.is_finite() && phi > kepler {
                 c.push(
                     "bed.bulk_density",
                     bed.bulk_density,
                     format!(
-                        "<= 0.64 × materials.{}.density = {:.0} kg/m³ (random close packing)",
+                        "<= 0.7405 × materials.{}.density = {:.0} kg/m³ (the densest sphere \
+                         packing)",
                         bed.material,
-                        0.64 * m.density
+                        kepler * m.density
                     ),
                 );
             }

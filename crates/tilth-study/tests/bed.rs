@@ -148,26 +148,50 @@ fn trial_column_calibration_carries_over_to_the_bin() {
     assert_eq!(b.bin, [0.4, 0.08, 0.06]);
 }
 
-/// φ = 1400/1850 = 0.76 is above random close packing: the error names `bed.bulk_density` and
-/// the range settling gives, which lies below the target; validation refuses it too.
+/// φ = 1400/1850 = 0.76 is above random close packing. Settling cannot reach it, so the lid
+/// presses the frictionless pack; the contact laws are elastic and this soil has no cohesion,
+/// so the pack springs back when the lid lifts (no denser than the unpressed pack, though the
+/// lid pressed far harder than the bed's own weight). The error names `bed.bulk_density`,
+/// the densest bed and what the lid did; validation refuses the target too (above the densest
+/// sphere packing, π/√18).
 #[test]
 fn unreachable_target_is_an_error_naming_the_field_and_range() {
     let mut s = small_bed_scenario(1);
     s.bed.as_mut().unwrap().bulk_density = 1400.0;
     match bed::make(&s, SettleFriction::Auto) {
-        Err(e @ BedError::Unreachable { lo, hi, .. }) => {
+        Err(
+            e @ BedError::TooDense {
+                densest,
+                pressed,
+                peak_pressure_pa,
+                lid_height_m,
+                ..
+            },
+        ) => {
             let msg = e.to_string();
             eprintln!("{msg}");
             assert!(msg.contains("bed.bulk_density"), "{msg}");
-            assert!(msg.contains("lid"), "{msg}");
+            assert!(msg.contains("lid") && msg.contains("springs back"), "{msg}");
+            assert!(densest < 1400.0 / (1.0 + DENSITY_TOLERANCE), "{densest}");
+            // the densest bed is a random packing of spheres
             assert!(
-                lo < hi && hi < 1400.0 / (1.0 + DENSITY_TOLERANCE),
-                "{lo} {hi}"
+                densest > 0.55 * 1850.0 && densest < 0.67 * 1850.0,
+                "{densest}"
             );
-            // the range is that of random packings of spheres
-            assert!(lo > 0.5 * 1850.0 && hi < 0.67 * 1850.0, "{lo} {hi}");
+            assert!((lid_height_m - 0.044).abs() < 1e-12, "{lid_height_m}");
+            // the lid pressed with many times the bed's own weight per area, ρ_b g h ≈ 450 Pa
+            let overburden = densest * 9.81 * 0.04;
+            assert!(
+                peak_pressure_pa > 10.0 * overburden,
+                "{peak_pressure_pa} Pa"
+            );
+            // and yet left it no denser than the unpressed pack
+            assert!(
+                pressed < (1.0 + DENSITY_TOLERANCE) * densest,
+                "pressed {pressed}, unpressed {densest}"
+            );
         }
-        other => panic!("expected Unreachable, got {other:?}"),
+        other => panic!("expected TooDense, got {other:?}"),
     }
     let text = shipped("drop").unwrap().replace(
         "[[particles]]\nposition = [0.025, 0.025, 0.03]\nradius = 0.004\nmaterial = \"soil\"\n",
@@ -176,7 +200,87 @@ fn unreachable_target_is_an_error_naming_the_field_and_range() {
     let e = Scenario::from_toml_str(&text, "dense")
         .unwrap_err()
         .to_string();
-    assert!(e.contains("bed.bulk_density"), "{e}");
+    assert!(
+        e.contains("bed.bulk_density") && e.contains("0.7405"),
+        "{e}"
+    );
+}
+
+/// The small periodic bed of a cohesive soil: the drop scenario's soil with the paper's JKR
+/// surface energy γ = 61.55 J/m².
+fn cohesive_bed_scenario(rho_b: f64, consolidate: bool) -> Scenario {
+    let mut s = periodic_bed_scenario(3, rho_b);
+    let key = s.interaction_between("soil", "soil").unwrap().0.clone();
+    let law = s.interactions.get_mut(&key).unwrap();
+    law.normal = tilth_study::scenario::NormalKind::Jkr;
+    law.surface_energy = Some(61.55);
+    s.bed.as_mut().unwrap().consolidate = consolidate;
+    s
+}
+
+/// Mean height of the particle centres (m).
+fn mean_height(positions: &[[f64; 3]]) -> f64 {
+    positions.iter().map(|p| p[2]).sum::<f64>() / positions.len() as f64
+}
+
+/// A cohesive soil sinks when its JKR cohesion switches on: every contact is pulled in to the
+/// equilibrium overlap δ₀ = a₀²/(3R*), a₀³ = 9πγR*²/E* (≈ 0.12 R here). A bed consolidated under
+/// the soil's own law before trimming is denser than the packing law left it, and the run's
+/// relaxation, under that same law, then hardly moves it; an unconsolidated bed sinks in the
+/// run's relaxation instead, so the soil the run tills would be denser than the bed's report
+/// says.
+#[test]
+fn consolidated_bed_is_the_state_the_run_starts_from() {
+    let plain = bed::make(&cohesive_bed_scenario(1150.0, false), 0.0).unwrap();
+    let s = cohesive_bed_scenario(1150.0, true);
+    let consolidated = bed::make(&s, 0.0).unwrap();
+    assert!(consolidated.report.consolidated && !plain.report.consolidated);
+    let (p, c) = (
+        plain.report.solid_fraction,
+        consolidated.report.solid_fraction,
+    );
+    eprintln!("packing φ {p:.4}, consolidated φ {c:.4}");
+    assert!(c > 1.03 * p, "consolidation must densify: {p} → {c}");
+    let mut run = s.clone();
+    run.time.relax_time = 0.05;
+    run.time.relax_jitter = 0.0;
+    let sink = |b: &Bed| {
+        let r = tilth_study::relax::relax(&run, b, &mut Quiet).unwrap();
+        mean_height(&b.positions) - mean_height(&r.positions)
+    };
+    let (sink_plain, sink_consolidated) = (sink(&plain), sink(&consolidated));
+    eprintln!("run relaxation sinks the plain bed {sink_plain:.2e} m, the consolidated one {sink_consolidated:.2e} m");
+    let r = 0.004;
+    // measured: 0.20 R and 0.036 R (what is left is the trimmed surface settling, bonded to
+    // the particles above the trim height until they were removed)
+    assert!(sink_plain > 0.1 * r, "{sink_plain}");
+    assert!(
+        sink_consolidated.abs() < 0.05 * r && sink_consolidated.abs() < 0.25 * sink_plain,
+        "{sink_consolidated}"
+    );
+}
+
+/// The calibration reaches the paper's 1150 kg/m³ for the cohesive soil, measured after
+/// consolidation: the frictionless consolidated pack is far denser (φ ≈ 0.7), so the calibrated
+/// packing is looser than random loose packing of a frictional settling alone would give.
+#[test]
+fn cohesive_bed_is_calibrated_after_consolidation() {
+    let b = bed::make(&cohesive_bed_scenario(1150.0, true), SettleFriction::Auto).unwrap();
+    let r = &b.report;
+    eprintln!("{r:?}");
+    assert!(
+        relative_error(&b).abs() <= DENSITY_TOLERANCE,
+        "{}",
+        r.bulk_density
+    );
+    assert!(r.consolidated && r.calibrated && r.warnings.is_empty());
+    let densest = &r.trials[0];
+    assert_eq!(densest.settle_friction, 0.0);
+    assert!(
+        densest.bulk_density > 1.05 * 1150.0,
+        "{}",
+        densest.bulk_density
+    );
 }
 
 #[test]

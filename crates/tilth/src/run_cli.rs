@@ -48,8 +48,9 @@ enum BedCommand {
         /// Output file.
         #[arg(long, default_value = "bed.json")]
         out: PathBuf,
-        /// Sliding friction between particles while settling (packing law), ≥ 0. Default:
-        /// calibrated on trial columns so that the bed reaches `bed.bulk_density`.
+        /// Sliding friction between particles while settling (packing law, no rolling
+        /// friction), ≥ 0. Default: the packing's looseness (sliding, then rolling friction) is
+        /// calibrated on trial columns so that the consolidated bed reaches `bed.bulk_density`.
         #[arg(long)]
         settle_friction: Option<f64>,
     },
@@ -209,15 +210,18 @@ pub fn bed_cmd(args: BedArgs) -> anyhow::Result<()> {
             }
             for t in &r.trials {
                 println!(
-                    "  {:<5} settle friction {:.4}: {} particles, bulk density {:.1} kg/m³, \
-                     solid fraction {:.4}",
-                    t.kind, t.settle_friction, t.particles, t.bulk_density, t.solid_fraction
+                    "  {:<5} {}: {} particles, bulk density {:.1} kg/m³, solid fraction {:.4}",
+                    t.kind,
+                    t.packing_text(),
+                    t.particles,
+                    t.bulk_density,
+                    t.solid_fraction
                 );
             }
             println!(
                 "bed: {} particles, height {} m, bulk density {:.1} kg/m³ (target {:.1}, {:+.2} %), \
-                 solid fraction {:.4}, coordination number {:.2}, settle friction {:.4} ({}), \
-                 settled {:.3} s in {} steps → {}",
+                 solid fraction {:.4}, coordination number {:.2}, {}, settled {:.3} s in {} \
+                 steps → {}",
                 r.particles,
                 r.height_m,
                 r.bulk_density,
@@ -225,8 +229,7 @@ pub fn bed_cmd(args: BedArgs) -> anyhow::Result<()> {
                 100.0 * (r.bulk_density / r.target_bulk_density - 1.0),
                 r.solid_fraction,
                 r.coordination_number,
-                r.settle_friction,
-                if r.calibrated { "calibrated" } else { "given" },
+                r.packing_text(),
                 r.settle_time_s,
                 r.settle_steps,
                 out.display()
