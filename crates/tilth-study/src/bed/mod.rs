@@ -22,7 +22,11 @@
 //!    reported (measured on a 100 × 100 mm column: φ 0.645 → 0.696 interior);
 //! 4. particles whose centre lies above the bed height are removed (the paper levelled the bin
 //!    with a roller), and the achieved bulk density ρ_b = m / (L_x L_y h) (kg/m³), solid fraction
-//!    φ = V_s / (L_x L_y h) and coordination number are reported.
+//!    φ = V_s / (L_x L_y h) and coordination number are reported, with the interior
+//!    (cutting-ring) bulk density and the widest gap between the bed and a side wall: a
+//!    cohesive bed consolidated in a walled bin shrinks sideways too (≈ 5 % each way for the
+//!    default soil, gaps of 16.6 and 3.6 mm in the default bin), so its interior is denser than
+//!    the bin average (1317 kg/m³ for 1150.1), which is what is calibrated — a warning says so.
 //!
 //! Hitting the target bulk density ([`make`] with [`SettleFriction::Auto`]): the solid fraction
 //! falls monotonically with the looseness of the settling (frictionless spheres pack densely,
@@ -131,13 +135,41 @@ pub struct BedReport {
     /// load with `None`).
     #[serde(default)]
     pub compaction: Option<Compaction>,
+    /// Bulk density of the bed's interior, as a cutting ring would sample it (kg/m³): particle
+    /// volume in the box inset [`INTERIOR_INSET_RADII`] R_max from every side wall (where the
+    /// bin is at least [`INTERIOR_MIN_RADII`] R_max across; periodic axes whole) and 2 R_max
+    /// from the floor and the trim height, sphere volumes cut exactly at the horizontal faces
+    /// and counted by centre across the vertical ones, × ρ_s. A cohesive bed that has pulled
+    /// away from the walls is denser inside than `bulk_density` says. `None` for older beds.
+    #[serde(default)]
+    pub interior_bulk_density: Option<f64>,
+    /// Widest gap between a side wall and the bed (m): for each walled side, the distance from
+    /// the wall to the nearest particle surface in the bed's middle third of height.
+    #[serde(default)]
+    pub wall_gap_m: Option<f64>,
 }
+
+/// The interior region of [`BedReport::interior_bulk_density`] keeps this many R_max from the
+/// side walls.
+pub const INTERIOR_INSET_RADII: f64 = 8.0;
+
+/// A wall gap wider than this (m) with an interior off the target is warned about.
+const WALL_GAP_WARNING: f64 = 0.004;
+
+/// A walled axis is inset only where the bin is at least this many R_max across.
+pub const INTERIOR_MIN_RADII: f64 = 30.0;
 
 impl BedReport {
     /// How the bed was packed, for logs: e.g. "settle friction 1.0000, rolling friction 0.0311,
     /// consolidated (calibrated)".
     pub fn packing_text(&self) -> String {
         let mut t = packing_text(self.settle_friction, self.settle_rolling_friction);
+        if let (Some(d), Some(g)) = (self.interior_bulk_density, self.wall_gap_m) {
+            t = format!(
+                "interior (cutting-ring) bulk density {d:.1} kg/m³, wall gap up to {:.1} mm, {t}",
+                1e3 * g
+            );
+        }
         if self.consolidated {
             t.push_str(", consolidated");
         }
@@ -363,6 +395,20 @@ fn relative_error(r: &BedReport) -> f64 {
 }
 
 fn check_tolerance(r: &mut BedReport) {
+    if let (Some(inside), Some(gap)) = (r.interior_bulk_density, r.wall_gap_m) {
+        let e = inside / r.target_bulk_density - 1.0;
+        // a bed that has shrunk away from the walls (by more than a particle radius)
+        if e.abs() > DENSITY_TOLERANCE && gap > WALL_GAP_WARNING {
+            r.warnings.push(format!(
+                "the bed's interior (cutting-ring) bulk density is {inside:.1} kg/m³, {:+.1} % off \
+                 bed.bulk_density = {:.1} kg/m³; the bed has pulled up to {:.1} mm away from the \
+                 bin walls",
+                100.0 * e,
+                r.target_bulk_density,
+                1e3 * gap
+            ));
+        }
+    }
     let e = relative_error(r);
     if e.abs() > DENSITY_TOLERANCE {
         r.warnings.push(format!(
@@ -949,6 +995,12 @@ fn trim(
         .filter(|c| matches!(c.other, Other::Particle { .. }) && c.normal_force != 0.0)
         .count();
     let bin_volume = lx * ly * h;
+    let (interior_bulk_density, wall_gap_m) = interior(
+        p,
+        scenario,
+        solid_density(scenario, spec)?,
+        world.config().domain.periodic,
+    );
     let report = BedReport {
         particles: count,
         height_m: h,
@@ -966,6 +1018,8 @@ fn trim(
         trials: Vec::new(),
         trial_bin: None,
         compaction: None,
+        interior_bulk_density: Some(interior_bulk_density),
+        wall_gap_m: Some(wall_gap_m),
         warnings,
     };
     let (positions, radii) = in_id_order(p);
@@ -978,6 +1032,49 @@ fn trim(
         radii,
         report,
     })
+}
+
+/// Interior (cutting-ring) bulk density (kg/m³) and widest wall gap (m) of a trimmed bed
+/// ([`BedReport::interior_bulk_density`], [`BedReport::wall_gap_m`]).
+fn interior(p: &Particles, scenario: &Scenario, rho_s: f64, periodic: [bool; 3]) -> (f64, f64) {
+    let spec = scenario.bed.as_ref().expect("checked by the caller");
+    let r_max = size_distribution(&spec.radius).max_radius();
+    let h = spec.height;
+    let size = scenario.bin.size;
+    let mut lo = [0.0; 2];
+    let mut hi = [size[0], size[1]];
+    for a in 0..2 {
+        if !periodic[a] && size[a] >= INTERIOR_MIN_RADII * r_max {
+            lo[a] = INTERIOR_INSET_RADII * r_max;
+            hi[a] = size[a] - INTERIOR_INSET_RADII * r_max;
+        }
+    }
+    let (z0, z1) = (2.0 * r_max, h - 2.0 * r_max);
+    // volume of the sphere (centre height z, radius r) below the plane at height c
+    let below = |z: f64, r: f64, c: f64| {
+        let d = (c - z).clamp(-r, r) + r; // height of the cap below c, 0 ..= 2r
+        std::f64::consts::PI * d * d * (3.0 * r - d) / 3.0
+    };
+    let mut solid = 0.0;
+    let mut gap = [f64::INFINITY; 4];
+    for i in 0..p.len() {
+        let (x, r) = (p.pos[i], p.radius[i]);
+        if x.x >= lo[0] && x.x < hi[0] && x.y >= lo[1] && x.y < hi[1] {
+            solid += below(x.z, r, z1) - below(x.z, r, z0);
+        }
+        if x.z >= h / 3.0 && x.z < 2.0 * h / 3.0 {
+            gap[0] = gap[0].min(x.x - r);
+            gap[1] = gap[1].min(size[0] - x.x - r);
+            gap[2] = gap[2].min(x.y - r);
+            gap[3] = gap[3].min(size[1] - x.y - r);
+        }
+    }
+    let volume = (hi[0] - lo[0]) * (hi[1] - lo[1]) * (z1 - z0).max(f64::MIN_POSITIVE);
+    let widest = (0..4)
+        .filter(|&k| !periodic[k / 2] && gap[k].is_finite())
+        .map(|k| gap[k].max(0.0))
+        .fold(0.0, f64::max);
+    (rho_s * solid / volume, widest)
 }
 
 /// Centres (m) and radii (m) of the particles in stable-id order — deterministic whatever
