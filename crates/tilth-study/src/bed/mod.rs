@@ -1147,3 +1147,49 @@ impl Bed {
         Ok(bed)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A simple cubic lattice of touching spheres (spacing 2R) has φ = π/6 exactly over whole
+    /// periods: the interior box of a 200 × 200 mm bin, 40 mm bed (R = 4 mm) spans 17 columns
+    /// each way and 3 periods in height, so the interior density is π/6 · ρ_s to round-off; the
+    /// lattice shifted 5 mm off the x = 0 wall leaves a 5 mm wall gap.
+    #[test]
+    fn interior_density_of_a_simple_cubic_lattice_is_pi_over_six() {
+        let text = crate::shipped::shipped("drop")
+            .unwrap()
+            .replace("size = [0.05, 0.05, 0.05]", "size = [0.2, 0.2, 0.06]")
+            .replace(
+                "[[particles]]\nposition = [0.025, 0.025, 0.03]\nradius = 0.004\nmaterial = \"soil\"\n",
+                "[bed]\nmaterial = \"soil\"\nradius = 0.004\nbulk_density = 1150.0\nheight = 0.04\n",
+            );
+        let s = Scenario::from_toml_str(&text, "lattice").unwrap();
+        let r = 0.004;
+        let gap = 0.005;
+        let mut world = build::world(&s).unwrap();
+        let mat = build::material_index(&s, "soil");
+        for i in 0..24 {
+            for j in 0..25 {
+                for k in 0..5 {
+                    let c = DVec3::new(
+                        gap + r + 2.0 * r * i as f64,
+                        r + 2.0 * r * j as f64,
+                        r + 2.0 * r * k as f64,
+                    );
+                    world.add_particle(c, r, mat).unwrap();
+                }
+            }
+        }
+        let (inside, widest) = interior(world.particles(), &s, 1850.0, [false; 3]);
+        let phi = std::f64::consts::PI / 6.0;
+        assert!(
+            (inside / 1850.0 - phi).abs() < 1e-12,
+            "{} vs {phi}",
+            inside / 1850.0
+        );
+        // 24 columns from x = 5 mm reach 197 mm: 3 mm short of the far wall, 5 mm off the near
+        assert!((widest - gap).abs() < 1e-12, "{widest}");
+    }
+}
