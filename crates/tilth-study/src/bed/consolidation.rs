@@ -156,6 +156,15 @@ fn attempt_at(
     })
 }
 
+/// Highest particle surface, max(z + r), of centres (m) and radii (m); 0 for none.
+pub(super) fn top_surface(positions: &[[f64; 3]], radii: &[f64]) -> f64 {
+    positions
+        .iter()
+        .zip(radii)
+        .map(|(p, r)| p[2] + r)
+        .fold(0.0, f64::max)
+}
+
 /// Add the lid body (module doc) to `world` (of the consolidation scenario `c`); returns its
 /// stroke (m).
 fn add_lid(
@@ -168,12 +177,7 @@ fn add_lid(
     let spec = bed_spec(c)?;
     let [lx, ly, _] = c.bin.size;
     let r_max = size_distribution(&spec.radius).max_radius();
-    let top = positions
-        .iter()
-        .zip(radii)
-        .map(|(p, r)| p[2] + r)
-        .fold(0.0, f64::max);
-    let start = top + 0.5 * r_max;
+    let start = top_surface(positions, radii) + 0.5 * r_max;
     let stroke = (start - lid.height).max(0.0);
     let t = spec.settle_time;
     let v = stroke / t;

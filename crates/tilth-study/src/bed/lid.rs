@@ -17,7 +17,7 @@
 //! reach. Otherwise the next lid scales the last by the achieved/target ratio (φ ∝ 1/h_lid for
 //! a fixed mass) until the target is bracketed, up to the pack's top; then false position
 //! (Illinois) on φ(h_lid) − φ_target, every trial pressing the same dense pack. The full bed is
-//! then pressed with that lid, with one corrective step as for the looseness.
+//! then pressed with that lid, with one corrective step as for the looseness (which has two).
 //!
 //! What the lid can do depends on the contact law. With the elastic laws tilth has (Hertz and
 //! JKR), pressing a pack that is already at its densest and releasing it is close to
@@ -29,12 +29,11 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::consolidation::{consolidate_positions, Lid};
+use super::consolidation::{consolidate_positions, top_surface, Lid};
 use super::{
-    bed_spec, check_tolerance, fill, illinois, interpolate, packing_world, relative_error,
-    root_of_decreasing, settle_to_rest, size_distribution, solid_density, trial_description, trim,
-    Bed, BedError, BedSpec, BedTrial, Packing, DENSITY_TOLERANCE, FILL_SURPLUS, MAX_TRIALS,
-    PACKING_STEP_FRACTION, TRIAL_TOLERANCE,
+    bed_spec, check_tolerance, closest, correct_in_bin, illinois, settled_pack, size_distribution,
+    solid_density, trial_description, trim, Bed, BedError, BedSpec, BedTrial, Packing,
+    DENSITY_TOLERANCE, FILL_SURPLUS, MAX_TRIALS, TRIAL_TOLERANCE,
 };
 use crate::scenario::{NormalKind, Scenario};
 
@@ -63,11 +62,7 @@ pub(super) struct Pack {
 impl Pack {
     /// Highest particle surface (m).
     fn top(&self) -> f64 {
-        self.positions
-            .iter()
-            .zip(&self.radii)
-            .map(|(p, r)| p[2] + r)
-            .fold(0.0, f64::max)
+        top_surface(&self.positions, &self.radii)
     }
 }
 
@@ -76,12 +71,7 @@ pub(super) fn dense_pack(scenario: &Scenario) -> Result<Pack, BedError> {
     let spec = bed_spec(scenario)?;
     let [lx, ly, _] = scenario.bin.size;
     let fill_mass = FILL_SURPLUS * spec.bulk_density * lx * ly * spec.height;
-    let mut world = packing_world(scenario, Packing::DENSE)?;
-    fill(&mut world, scenario, fill_mass)?;
-    let dt = world.time_step(PACKING_STEP_FRACTION)?.dt;
-    let warnings = settle_to_rest(&mut world, scenario, dt, 0.5)?
-        .into_iter()
-        .collect();
+    let (world, warnings) = settled_pack(scenario, Packing::DENSE, fill_mass)?;
     let (positions, radii) = super::in_id_order(world.particles());
     Ok(Pack {
         positions,
@@ -167,37 +157,18 @@ pub(super) fn calibrated(
 
     // the bed
     let mut bed = match trial {
-        None => {
-            // pressed in the bin itself: the closest of the trials
-            let mut beds = bin_beds.into_iter();
-            let mut bed = beds.next().expect("at least one trial");
-            for b in beds {
-                if relative_error(&b.report).abs() < relative_error(&bed.report).abs() {
-                    bed = b;
-                }
-            }
-            bed
-        }
+        // pressed in the bin itself: the closest of the trials
+        None => closest(bin_beds),
         Some(_) => {
             let bin_pack = dense_pack(scenario)?;
             let top = bin_pack.top().max(lowest);
-            let mut bed = press(scenario, &bin_pack, best.min(top))?;
-            trials.push(trial_of("bin", &bed));
-            if relative_error(&bed.report).abs() > DENSITY_TOLERANCE {
-                // one corrective step: shift the trial target by the bin − trial offset
-                let mut sorted = points.clone();
-                sorted.sort_by(|a, b| a.0.total_cmp(&b.0));
-                let offset = bed.report.solid_fraction - interpolate(&sorted, best);
-                let h2 = root_of_decreasing(&points, target - offset, lowest, top);
-                if h2 != best {
-                    let b2 = press(scenario, &bin_pack, h2)?;
-                    trials.push(trial_of("bin", &b2));
-                    if relative_error(&b2.report).abs() < relative_error(&bed.report).abs() {
-                        bed = b2;
-                    }
-                }
-            }
-            bed
+            let first = press(scenario, &bin_pack, best.min(top))?;
+            trials.push(trial_of("bin", &first));
+            correct_in_bin(&points, target, (lowest, top), (best, first), 1, |h| {
+                let b = press(scenario, &bin_pack, h)?;
+                trials.push(trial_of("bin", &b));
+                Ok(b)
+            })?
         }
     };
     bed.report.calibrated = true;
@@ -220,14 +191,13 @@ fn search_lid(
     mut phi_at: impl FnMut(f64) -> Result<f64, BedError>,
 ) -> Result<Option<f64>, BedError> {
     let err = |phi: f64| (phi - target) / target;
-    let mut points: Vec<(f64, f64)> = Vec::new();
-    let mut eval = |h: f64, points: &mut Vec<(f64, f64)>| -> Result<f64, BedError> {
-        let phi = phi_at(h)?;
-        points.push((h, phi));
-        Ok(phi)
+    let mut evaluations = 0usize;
+    let mut eval = |h: f64, evaluations: &mut usize| {
+        *evaluations += 1;
+        phi_at(h)
     };
     let mut h_lid = lowest;
-    let mut phi = eval(h_lid, &mut points)?;
+    let mut phi = eval(h_lid, &mut evaluations)?;
     if err(phi) < -DENSITY_TOLERANCE {
         return Ok(None);
     }
@@ -235,11 +205,11 @@ fn search_lid(
     let (low, high);
     loop {
         let next = (h_lid * phi / target).clamp(lowest, highest);
-        if err(phi).abs() <= TRIAL_TOLERANCE || next == h_lid || points.len() >= MAX_TRIALS {
+        if err(phi).abs() <= TRIAL_TOLERANCE || next == h_lid || evaluations >= MAX_TRIALS {
             // on target, or at the top of the lid's travel
             return Ok(Some(h_lid));
         }
-        let phi_next = eval(next, &mut points)?;
+        let phi_next = eval(next, &mut evaluations)?;
         if phi_next <= target {
             low = (h_lid, phi);
             high = (next, phi_next);
@@ -248,8 +218,8 @@ fn search_lid(
         h_lid = next;
         phi = phi_next;
     }
-    let budget = MAX_TRIALS.saturating_sub(points.len());
-    let (low, high) = illinois(low, high, target, budget, |h| eval(h, &mut points))?;
+    let budget = MAX_TRIALS.saturating_sub(evaluations);
+    let (low, high) = illinois(low, high, target, budget, |h| eval(h, &mut evaluations))?;
     Ok(Some(if err(low.1).abs() <= err(high.1).abs() {
         low.0
     } else {

@@ -352,10 +352,7 @@ const FILL_SOLID_FRACTION: f64 = 0.645;
 /// calibrated to the target bulk density ([`SettleFriction::Auto`]) or given
 /// (`SettleFriction::Fixed(μ)`, or just `μ`).
 pub fn make(scenario: &Scenario, friction: impl Into<SettleFriction>) -> Result<Bed, BedError> {
-    let spec: &BedSpec = scenario
-        .bed
-        .as_ref()
-        .ok_or_else(|| BedError::Invalid("the scenario has no [bed]".into()))?;
+    let spec = bed_spec(scenario)?;
     match friction.into() {
         SettleFriction::Fixed(mu) => {
             if !(mu.is_finite() && mu >= 0.0) {
@@ -363,13 +360,7 @@ pub fn make(scenario: &Scenario, friction: impl Into<SettleFriction>) -> Result<
                     "settle friction = {mu}: allowed >= 0"
                 )));
             }
-            let mut bed = settle_with(
-                scenario,
-                Packing {
-                    friction: mu,
-                    rolling: 0.0,
-                },
-            )?;
+            let mut bed = settle(scenario, mu)?;
             bed.report.trials = vec![trial_of("bin", &bed)];
             check_tolerance(&mut bed.report);
             Ok(bed)
@@ -494,15 +485,6 @@ fn root_of_decreasing(points: &[(f64, f64)], phi: f64, lo: f64, hi: f64) -> f64 
     }
 }
 
-/// The looseness a report's packing had (inverse of [`Packing::at`]).
-fn looseness_of(r: &BedReport) -> f64 {
-    if r.settle_rolling_friction > 0.0 {
-        MAX_SETTLE_FRICTION + r.settle_rolling_friction / ROLLING_PER_LOOSENESS
-    } else {
-        r.settle_friction
-    }
-}
-
 /// What the trial column or bin of a calibration is, for messages.
 pub(crate) fn trial_description(trial: &Option<Scenario>) -> String {
     match trial {
@@ -523,8 +505,9 @@ fn calibrated(scenario: &Scenario, spec: &BedSpec) -> Result<Bed, BedError> {
     let trial_s = trial.as_ref().unwrap_or(scenario);
     let mut trials: Vec<BedTrial> = Vec::new();
     let mut points: Vec<(f64, f64)> = Vec::new();
-    // beds settled in the bin itself (reused as the bed when the bin is the trial)
-    let mut bin_beds: Vec<Bed> = Vec::new();
+    // beds settled in the bin itself, with their looseness (reused as the bed when the bin is
+    // the trial)
+    let mut bin_beds: Vec<(f64, Bed)> = Vec::new();
     let mut run_trial = |s: f64,
                          trials: &mut Vec<BedTrial>,
                          points: &mut Vec<(f64, f64)>|
@@ -534,7 +517,7 @@ fn calibrated(scenario: &Scenario, spec: &BedSpec) -> Result<Bed, BedError> {
         let phi = bed.report.solid_fraction;
         points.push((s, phi));
         if trial.is_none() {
-            bin_beds.push(bed);
+            bin_beds.push((s, bed));
         }
         Ok(phi)
     };
@@ -599,60 +582,80 @@ fn calibrated(scenario: &Scenario, spec: &BedSpec) -> Result<Bed, BedError> {
         }
     }
 
-    // the bed
-    let mut bed = match bin_beds
-        .iter()
-        .position(|b| looseness_of(&b.report) == best)
-    {
-        Some(k) => bin_beds.swap_remove(k),
-        None => {
-            let b = settle_with(scenario, Packing::at(best))?;
-            trials.push(trial_of("bin", &b));
-            b
-        }
-    };
-    // made in the bin itself: the closest of all settlings
-    for b in bin_beds {
-        if relative_error(&b.report).abs() < relative_error(&bed.report).abs() {
-            bed = b;
-        }
+    // the bed: made at `best` unless the bin itself was the trial there, then (when the bin
+    // is the trial) the closest of all settlings in it
+    let mut beds: Vec<Bed> = Vec::new();
+    if !bin_beds.iter().any(|(s, _)| *s == best) {
+        let b = settle_with(scenario, Packing::at(best))?;
+        trials.push(trial_of("bin", &b));
+        beds.push(b);
     }
+    beds.extend(bin_beds.into_iter().map(|(_, b)| b));
+    let mut bed = closest(beds);
     if trial.is_some() {
-        let mut bin_points = vec![(best, bed.report.solid_fraction)];
-        let mut sorted = points.clone();
-        sorted.sort_by(|a, b| a.0.total_cmp(&b.0));
-        let mut last = best;
-        for _ in 0..2 {
-            if relative_error(&bed.report).abs() <= DENSITY_TOLERANCE {
-                break;
-            }
-            let brackets = bin_points.len() > 1
-                && bin_points.iter().any(|p| p.1 > target)
-                && bin_points.iter().any(|p| p.1 < target);
-            let s2 = if brackets {
-                // between full beds on either side of the target
-                root_of_decreasing(&bin_points, target, 0.0, MAX_LOOSENESS)
-            } else {
-                // shift the trial target by the latest bin − trial offset
-                let offset = bin_points.last().expect("one").1 - interpolate(&sorted, last);
-                root_of_decreasing(&points, target - offset, 0.0, MAX_LOOSENESS)
-            };
-            if bin_points.iter().any(|p| p.0 == s2) {
-                break;
-            }
-            let b2 = settle_with(scenario, Packing::at(s2))?;
-            trials.push(trial_of("bin", &b2));
-            bin_points.push((s2, b2.report.solid_fraction));
-            last = s2;
-            if relative_error(&b2.report).abs() < relative_error(&bed.report).abs() {
-                bed = b2;
-            }
-        }
+        bed = correct_in_bin(&points, target, (0.0, MAX_LOOSENESS), (best, bed), 2, |s| {
+            let b = settle_with(scenario, Packing::at(s))?;
+            trials.push(trial_of("bin", &b));
+            Ok(b)
+        })?;
     }
     bed.report.calibrated = true;
     bed.report.trials = trials;
     bed.report.trial_bin = trial.map(|t| t.bin.size);
     check_tolerance(&mut bed.report);
+    Ok(bed)
+}
+
+/// The bed of `beds` closest to its target.
+fn closest(beds: impl IntoIterator<Item = Bed>) -> Bed {
+    beds.into_iter()
+        .reduce(|best, b| {
+            if relative_error(&b.report).abs() < relative_error(&best.report).abs() {
+                b
+            } else {
+                best
+            }
+        })
+        .expect("at least one bed")
+}
+
+/// Corrective full beds (module doc): the first full bed `first` = (x, bed), made at the x the
+/// trial curve `points` gave; while it misses the target by more than [`DENSITY_TOLERANCE`],
+/// for at most `steps` more beds made by `make(x)` with x in `range`: the trial target shifted
+/// by the latest full bed − trial offset, or, once two full beds bracket the target, the root
+/// between them. Returns the closest full bed.
+fn correct_in_bin(
+    points: &[TrialPoint],
+    target: f64,
+    range: (f64, f64),
+    first: (f64, Bed),
+    steps: usize,
+    mut make: impl FnMut(f64) -> Result<Bed, BedError>,
+) -> Result<Bed, BedError> {
+    let (x0, mut bed) = first;
+    let mut bin_points = vec![(x0, bed.report.solid_fraction)];
+    let mut sorted = points.to_vec();
+    sorted.sort_by(|a, b| a.0.total_cmp(&b.0));
+    for _ in 0..steps {
+        if relative_error(&bed.report).abs() <= DENSITY_TOLERANCE {
+            break;
+        }
+        let brackets =
+            bin_points.iter().any(|p| p.1 > target) && bin_points.iter().any(|p| p.1 < target);
+        let x = if bin_points.len() > 1 && brackets {
+            root_of_decreasing(&bin_points, target, range.0, range.1)
+        } else {
+            let (last, phi) = *bin_points.last().expect("one");
+            let offset = phi - interpolate(&sorted, last);
+            root_of_decreasing(points, target - offset, range.0, range.1)
+        };
+        if bin_points.iter().any(|p| p.0 == x) {
+            break;
+        }
+        let b = make(x)?;
+        bin_points.push((x, b.report.solid_fraction));
+        bed = closest([bed, b]);
+    }
     Ok(bed)
 }
 
@@ -746,11 +749,7 @@ fn settle_with(scenario: &Scenario, packing: Packing) -> Result<Bed, BedError> {
         * scenario.bin.size[0]
         * scenario.bin.size[1]
         * spec.height;
-    let mut world = packing_world(scenario, packing)?;
-    fill(&mut world, scenario, fill_mass)?;
-    let dt = world.time_step(PACKING_STEP_FRACTION)?.dt;
-    let mut warnings = Vec::new();
-    warnings.extend(settle_to_rest(&mut world, scenario, dt, 0.5)?);
+    let (world, mut warnings) = settled_pack(scenario, packing, fill_mass)?;
     if spec.consolidate {
         let (t, n) = (world.time(), world.steps());
         let c = consolidation::consolidate(scenario, &world, None)?;
@@ -762,6 +761,22 @@ fn settle_with(scenario: &Scenario, packing: Packing) -> Result<Bed, BedError> {
         return Ok(bed);
     }
     trim(world, scenario, packing, warnings)
+}
+
+/// Steps 1–2 of the module doc: the bin filled with `fill_mass` (kg) and settled to rest under
+/// `packing`, untrimmed, with the settling's warnings.
+fn settled_pack(
+    scenario: &Scenario,
+    packing: Packing,
+    fill_mass: f64,
+) -> Result<(World, Vec<String>), BedError> {
+    let mut world = packing_world(scenario, packing)?;
+    fill(&mut world, scenario, fill_mass)?;
+    let dt = world.time_step(PACKING_STEP_FRACTION)?.dt;
+    let warnings = settle_to_rest(&mut world, scenario, dt, 0.5)?
+        .into_iter()
+        .collect();
+    Ok((world, warnings))
 }
 
 /// The bed's spec, or an error when the scenario has none.
