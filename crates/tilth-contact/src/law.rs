@@ -11,6 +11,7 @@ use crate::damping;
 use crate::equivalent::{effective_shear_modulus, effective_youngs_modulus};
 use crate::error::{check, ContactError};
 use crate::material::Material;
+use crate::normal::hertz;
 use crate::normal::jkr::Jkr;
 use crate::normal::{JkrVariant, NormalModel};
 use crate::rolling::{cdt_torque, RollingModel};
@@ -300,6 +301,68 @@ impl PairLaw {
         match &self.normal {
             Normal::Hertz => 0.0,
             Normal::Jkr { jkr, .. } => jkr.critical_separation(r_star),
+        }
+    }
+
+    /// Static normal force (N, repulsive positive) at overlap `delta` (m) for equivalent radius
+    /// `r_star` (m), at rest: elastic (Hertz | JKR on its stable branch) − linear cohesion,
+    /// no damping; 0 where the pair does not interact.
+    pub fn static_normal_force(&self, delta: f64, r_star: f64, against_geometry: bool) -> f64 {
+        let f_el = match self.normal {
+            Normal::Hertz if delta > 0.0 => hertz::force(self.e_star, r_star, delta),
+            Normal::Hertz => 0.0,
+            Normal::Jkr { jkr, .. } if delta >= -jkr.critical_separation(r_star) => {
+                jkr.force(jkr.contact_radius(delta, r_star), r_star)
+            }
+            Normal::Jkr { .. } => 0.0,
+        };
+        let f_coh = if delta > 0.0 {
+            self.cohesion_k * self.cohesion_area.factor(against_geometry) * r_star * delta
+        } else {
+            0.0
+        };
+        f_el - f_coh
+    }
+
+    /// Overlap at rest (m): the overlap δ₀ ≥ 0 at which the static normal force
+    /// ([`PairLaw::static_normal_force`]) of a pair of equivalent radius `r_star` (m) vanishes
+    /// on its way from attraction to repulsion, the overlap every contact of a cohesive pack at
+    /// rest holds. 0 for a law with no attraction (Hertz without cohesion). Closed forms: JKR
+    /// without cohesion δ₀ = a₀²/(3R*), a₀³ = 9πγR*²/E*; Hertz with linear cohesion
+    /// δ₀ = (3 k c √R* / (4E*))², c = A/(R*δ) ([`crate::CohesionArea::factor`]); JKR with
+    /// cohesion by bisection (to 10⁻¹² R*).
+    pub fn rest_overlap(&self, r_star: f64, against_geometry: bool) -> f64 {
+        match self.normal {
+            Normal::Hertz => {
+                let c = self.cohesion_k * self.cohesion_area.factor(against_geometry);
+                (3.0 * c * r_star.sqrt() / (4.0 * self.e_star)).powi(2)
+            }
+            Normal::Jkr { jkr, .. } => {
+                let a0 = (9.0 * std::f64::consts::PI * jkr.surface_energy * r_star * r_star
+                    / self.e_star)
+                    .cbrt();
+                let d0 = a0 * a0 / (3.0 * r_star);
+                if self.cohesion_k == 0.0 {
+                    return d0;
+                }
+                // the force is negative at δ₀ (the cohesion adds to the attraction) and grows
+                // without bound (as a³ ∝ δ^{3/2}) beyond it
+                let f = |d: f64| self.static_normal_force(d, r_star, against_geometry);
+                let (mut lo, mut hi) = (d0, 2.0 * d0.max(1e-9 * r_star));
+                while f(hi) <= 0.0 {
+                    lo = hi;
+                    hi *= 2.0;
+                }
+                while hi - lo > 1e-12 * r_star {
+                    let mid = 0.5 * (lo + hi);
+                    if f(mid) > 0.0 {
+                        hi = mid;
+                    } else {
+                        lo = mid;
+                    }
+                }
+                0.5 * (lo + hi)
+            }
         }
     }
 

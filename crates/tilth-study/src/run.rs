@@ -472,12 +472,9 @@ fn fresh_world(s: &Scenario, dir: &Path, obs: &mut dyn Observer) -> Result<World
         };
         let r = &bed.report;
         obs.message(&format!(
-            "bed: {} particles, bulk density {:.1} kg/m³ (target {:.1}), solid fraction {:.3}, \
-             coordination number {:.2}, {}",
+            "bed: {} particles, {}, coordination number {:.2}, {}",
             r.particles,
-            r.bulk_density,
-            r.target_bulk_density,
-            r.solid_fraction,
+            r.density_text(),
             r.coordination_number,
             r.packing_text()
         ));

@@ -40,8 +40,9 @@ fn small_bed_scenario(seed: u64) -> Scenario {
     bed_scenario(seed, 0.1, 0.1, 1150.0)
 }
 
+/// Relative error of the calibrated (interior, cutting-ring) bulk density.
 fn relative_error(b: &Bed) -> f64 {
-    b.report.bulk_density / b.report.target_bulk_density - 1.0
+    b.report.calibrated_bulk_density() / b.report.target_bulk_density - 1.0
 }
 
 #[test]
@@ -96,7 +97,7 @@ fn calibrated_bed_hits_two_targets() {
         assert!(
             relative_error(&b).abs() <= DENSITY_TOLERANCE,
             "target {rho_b}: achieved {} kg/m³",
-            r.bulk_density
+            r.calibrated_bulk_density()
         );
         assert!(r.calibrated && r.warnings.is_empty());
         assert!(r
@@ -120,27 +121,28 @@ fn calibrated_bed_hits_two_targets() {
     assert!(frictionless.report.warnings[0].contains("bed.bulk_density"));
 }
 
-/// A bin long enough that the friction is calibrated on a trial column (periodic in x, walled
-/// in y at the width with the bin's wall area per floor area) and applied to the bin.
+/// A bin long enough that the friction is calibrated on a trial column and applied to the
+/// bin: along the 400 mm x the interior is measured clear of the end walls, so the column is
+/// periodic there over 12 diameters; the 80 mm width is under 30 R_max, so the interior measure
+/// takes it whole, walls included, and the column keeps it and its walls.
 #[test]
 fn trial_column_calibration_carries_over_to_the_bin() {
     let s = bed_scenario(2, 0.4, 0.08, 1120.0);
     let t = bed::trial_column(&s).expect("a trial column");
-    // κ = 2/0.4 + 2/0.08 = 30 m⁻¹ → w = 2/κ = 66.7 mm; 12 diameters = 96 mm along x
-    assert!(
-        (t.bin.size[1] - 2.0 / 30.0).abs() < 1e-12,
-        "{:?}",
-        t.bin.size
-    );
-    assert!((t.bin.size[0] - 0.096).abs() < 1e-12);
+    assert!((t.bin.size[0] - 0.096).abs() < 1e-12, "{:?}", t.bin.size);
+    assert_eq!(t.bin.size[1], 0.08);
     assert_eq!(t.bin.periodic, vec!["x".to_string()]);
+    // a wide bin: periodic both ways, 96 mm square
+    let wide = bed::trial_column(&bed_scenario(2, 0.4, 0.2, 1120.0)).expect("a trial column");
+    assert!((wide.bin.size[0] - 0.096).abs() < 1e-12 && (wide.bin.size[1] - 0.096).abs() < 1e-12);
+    assert_eq!(wide.bin.periodic, vec!["x".to_string(), "y".to_string()]);
     let b = bed::make(&s, SettleFriction::Auto).unwrap();
     let r = &b.report;
     eprintln!("{r:?}");
     assert!(
         relative_error(&b).abs() <= DENSITY_TOLERANCE,
         "achieved {}",
-        r.bulk_density
+        r.calibrated_bulk_density()
     );
     assert_eq!(r.trial_bin, Some(t.bin.size));
     assert!(r.trials.iter().any(|t| t.kind == "trial"));
@@ -257,6 +259,57 @@ fn consolidated_bed_is_the_state_the_run_starts_from() {
     assert!(
         sink_consolidated.abs() < 0.05 * r && sink_consolidated.abs() < 0.25 * sink_plain,
         "{sink_consolidated}"
+    );
+}
+
+/// A cohesive bed consolidated in a walled bin stays against the walls. Packed at its own radii,
+/// the JKR soil would pull every contact in by its rest overlap δ₀ ≈ 0.12 R when consolidated,
+/// and the whole block would shrink by ≈ δ₀/(2R) ≈ 6 % each way, away from the walls: ≈ 4.5 mm
+/// at each wall of this 150 mm bin (16.6 mm measured at the end walls of the 580 mm default
+/// bin, whose interior was then 14.5 % denser than its bin average). Packed at R − δ₀/2, the
+/// contacts already hold δ₀: the bed keeps to within a quarter radius of every wall, and, in
+/// the slab clear of the floor and the top, the whole footprint is within 5 % as dense as the
+/// interior clear of the walls (a 6 % shrinkage would make it ≈ 12 % looser).
+#[test]
+fn cohesive_bed_in_a_walled_bin_stays_against_the_walls() {
+    let mut s = bed_scenario(4, 0.15, 0.15, 1150.0);
+    let key = s.interaction_between("soil", "soil").unwrap().0.clone();
+    let law = s.interactions.get_mut(&key).unwrap();
+    law.normal = tilth_study::scenario::NormalKind::Jkr;
+    law.surface_energy = Some(61.55);
+    let b = bed::make(&s, 0.5).unwrap();
+    let r = &b.report;
+    let (inside, gap) = (r.interior_bulk_density.unwrap(), r.wall_gap_m.unwrap());
+    eprintln!(
+        "interior {inside:.1} kg/m³, bin average {:.1} kg/m³, wall gap {:.2} mm",
+        r.bulk_density,
+        1e3 * gap
+    );
+    assert!(r.consolidated);
+    assert!(
+        gap < 0.25 * 0.004,
+        "the bed pulled {gap} m away from a wall"
+    );
+    // solid volume per volume (by centre) of the slab 8–32 mm high, over [lo, hi]² (m)
+    let slab = |lo: f64, hi: f64| {
+        let solid: f64 = b
+            .positions
+            .iter()
+            .zip(&b.radii)
+            .filter(|(p, _)| {
+                (0.008..0.032).contains(&p[2])
+                    && (lo..hi).contains(&p[0])
+                    && (lo..hi).contains(&p[1])
+            })
+            .map(|(_, r)| 4.0 / 3.0 * std::f64::consts::PI * r.powi(3))
+            .sum();
+        solid / ((hi - lo).powi(2) * 0.024)
+    };
+    let (whole, clear) = (slab(0.0, 0.15), slab(0.032, 0.118));
+    eprintln!("slab φ: whole footprint {whole:.4}, clear of the walls {clear:.4}");
+    assert!(
+        (whole / clear - 1.0).abs() < 0.05,
+        "whole {whole}, clear {clear}"
     );
 }
 

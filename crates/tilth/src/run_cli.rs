@@ -209,8 +209,12 @@ pub fn bed_cmd(args: BedArgs) -> anyhow::Result<()> {
                 );
             }
             for t in &r.trials {
+                let inside = t
+                    .interior_bulk_density
+                    .map_or(String::new(), |d| format!("interior {d:.1} kg/m³, "));
                 println!(
-                    "  {:<5} {}: {} particles, bulk density {:.1} kg/m³, solid fraction {:.4}",
+                    "  {:<5} {}: {} particles, {inside}bin average {:.1} kg/m³, solid fraction \
+                     {:.4}",
                     t.kind,
                     t.packing_text(),
                     t.particles,
@@ -219,15 +223,11 @@ pub fn bed_cmd(args: BedArgs) -> anyhow::Result<()> {
                 );
             }
             println!(
-                "bed: {} particles, height {} m, bulk density {:.1} kg/m³ (target {:.1}, {:+.2} %), \
-                 solid fraction {:.4}, coordination number {:.2}, {}, settled {:.3} s in {} \
-                 steps → {}",
+                "bed: {} particles, height {} m, {}, coordination number {:.2}, {}, settled \
+                 {:.3} s in {} steps → {}",
                 r.particles,
                 r.height_m,
-                r.bulk_density,
-                r.target_bulk_density,
-                100.0 * (r.bulk_density / r.target_bulk_density - 1.0),
-                r.solid_fraction,
+                r.density_text(),
                 r.coordination_number,
                 r.packing_text(),
                 r.settle_time_s,

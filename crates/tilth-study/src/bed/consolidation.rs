@@ -47,19 +47,9 @@ pub struct Consolidated {
     pub warnings: Vec<String>,
 }
 
-/// Consolidate the pack in `pack` (positions and radii taken in id order), pressed by `lid`
+/// Consolidate the pack of centres `positions` (m) and radii `radii` (m), pressed by `lid`
 /// when given.
 pub fn consolidate(
-    scenario: &Scenario,
-    pack: &World,
-    lid: Option<Lid>,
-) -> Result<Consolidated, BedError> {
-    let (positions, radii) = super::in_id_order(pack.particles());
-    consolidate_positions(scenario, &positions, &radii, lid)
-}
-
-/// [`consolidate`] from centres (m) and radii (m).
-pub fn consolidate_positions(
     scenario: &Scenario,
     positions: &[[f64; 3]],
     radii: &[f64],

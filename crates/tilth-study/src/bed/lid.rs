@@ -29,7 +29,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::consolidation::{consolidate_positions, top_surface, Lid};
+use super::consolidation::{consolidate, top_surface, Lid};
 use super::{
     bed_spec, check_tolerance, closest, correct_in_bin, illinois, settled_pack, size_distribution,
     solid_density, trial_description, trim, Bed, BedError, BedSpec, BedTrial, Packing,
@@ -71,13 +71,13 @@ pub(super) fn dense_pack(scenario: &Scenario) -> Result<Pack, BedError> {
     let spec = bed_spec(scenario)?;
     let [lx, ly, _] = scenario.bin.size;
     let fill_mass = FILL_SURPLUS * spec.bulk_density * lx * ly * spec.height;
-    let (world, warnings) = settled_pack(scenario, Packing::DENSE, fill_mass)?;
-    let (positions, radii) = super::in_id_order(world.particles());
+    let (pack, warnings) = settled_pack(scenario, Packing::DENSE, fill_mass)?;
+    let (positions, _) = super::in_id_order(pack.world.particles());
     Ok(Pack {
         positions,
-        radii,
-        time_s: world.time(),
-        steps: world.steps(),
+        radii: pack.radii,
+        time_s: pack.world.time(),
+        steps: pack.world.steps(),
         warnings,
     })
 }
@@ -85,7 +85,7 @@ pub(super) fn dense_pack(scenario: &Scenario) -> Result<Pack, BedError> {
 /// Step 2 of the module doc: press `pack` with the lid down to `lid_height` (m) while it
 /// consolidates, let it come to rest and trim it.
 pub(super) fn press(scenario: &Scenario, pack: &Pack, lid_height: f64) -> Result<Bed, BedError> {
-    let c = consolidate_positions(
+    let c = consolidate(
         scenario,
         &pack.positions,
         &pack.radii,
@@ -134,7 +134,7 @@ pub(super) fn calibrated(
     let mut run_trial = |h_lid: f64, trials: &mut Vec<BedTrial>, points: &mut Vec<(f64, f64)>| {
         let bed = press(trial_s, &pack, h_lid)?;
         trials.push(trial_of(kind, &bed));
-        let phi = bed.report.solid_fraction;
+        let phi = bed.report.calibrated_solid_fraction();
         points.push((h_lid, phi));
         bin_beds.push(bed);
         Ok::<f64, BedError>(phi)
@@ -246,8 +246,8 @@ fn out_of_reach(
     let c = pressed.report.compaction.as_ref();
     BedError::TooDense {
         target: spec.bulk_density,
-        densest: phi_settled.max(pressed.report.solid_fraction) * rho_s,
-        pressed: pressed.report.bulk_density,
+        densest: phi_settled.max(pressed.report.calibrated_solid_fraction()) * rho_s,
+        pressed: pressed.report.calibrated_bulk_density(),
         lid_height_m: c.map_or(f64::NAN, |c| c.lid_height_m),
         peak_pressure_pa: c.map_or(f64::NAN, |c| c.peak_pressure_pa),
         on: trial_description(&trial.cloned()),

@@ -6,49 +6,53 @@
 //! Making a bed at a looseness s ([`settle`] for s = μ ≤ 1):
 //! 1. particles are inserted on a loose jittered lattice (spacing 2.2 R_max, no overlaps by
 //!    construction) filling the bin from the floor up, with a mass of
-//!    1.08 · max(φ_target, 0.645) · ρ_s · L_x · L_y · h, so that the settled pack overfills the bed
-//!    height even at the densest settling;
+//!    1.08 · max(φ_target, 0.645 · g) · ρ_s · L_x · L_y · h (g below), so that the settled pack
+//!    overfills the bed height even at the densest settling;
 //! 2. the pack settles under gravity with a *packing* law ([`Packing`]) — Hertz, e = 0.3,
 //!    sliding friction μ = min(s, 1), rolling friction μr = 0.15 · max(s − 1, 0), no cohesion —
 //!    between bed particles (frictionless against the bin's floor and walls), for at
 //!    least half of `settle_time` and then until its kinetic energy per particle falls below
 //!    that of a fall through 1 % of a radius (at rest), for at most [`SETTLE_TIME_CAP`] ×
-//!    `settle_time` (a warning if it is not at rest by then);
-//! 3. unless `bed.consolidate = false`, the pack is *consolidated*: integrated under the
-//!    scenario's own contact laws (JKR cohesion and all) until at rest again
-//!    ([`consolidation`]). A cohesive soil pulls every contact in to its JKR equilibrium
-//!    overlap — at γ = 61.55 J/m² and G = 1 MPa about 0.12 R — and the pack sinks by several
-//!    per cent, so without this step the soil a run tills would be ≈ 8 % denser than the bed
-//!    reported (measured on a 100 × 100 mm column: φ 0.645 → 0.696 interior);
+//!    `settle_time` (a warning if it is not at rest by then). When the bed is consolidated,
+//!    each particle packs at a radius smaller than its own by half the overlap at rest of the
+//!    soil's own law, R − δ₀/2 ([`PackingRadius`]; δ₀ ≈ 0.12 R for the default soil), so that
+//!    at its own radius every contact of the pack already holds that overlap; g = (R/r_pack)³
+//!    of the largest particle;
+//! 3. unless `bed.consolidate = false`, the pack is *consolidated*: integrated at its own radii
+//!    under the scenario's own contact laws (JKR cohesion and all) until at rest again
+//!    ([`consolidation`]). This is the state a run starts from. Packed at its own radii, a
+//!    cohesive soil pulls every contact in to its rest overlap, the pack sinks by several per
+//!    cent (≈ 8 % denser than reported on a 100 × 100 mm column) and, in a walled bin, pulls
+//!    away from the walls: ≈ 5 % each way, gaps of 16.6 and 3.6 mm in the default bin, an
+//!    interior of 1317 kg/m³ for a bin average of 1150.1. Packed at r_pack it stays against the
+//!    walls (gap 0.0 mm measured in a 200 × 120 mm bin);
 //! 4. particles whose centre lies above the bed height are removed (the paper levelled the bin
-//!    with a roller), and the achieved bulk density ρ_b = m / (L_x L_y h) (kg/m³), solid fraction
-//!    φ = V_s / (L_x L_y h) and coordination number are reported, with the interior
-//!    (cutting-ring) bulk density and the widest gap between the bed and a side wall: a
-//!    cohesive bed consolidated in a walled bin shrinks sideways too (≈ 5 % each way for the
-//!    default soil, gaps of 16.6 and 3.6 mm in the default bin), so its interior is denser than
-//!    the bin average (1317 kg/m³ for 1150.1), which is what is calibrated — a warning says so.
+//!    with a roller), and the bed is measured: the interior (cutting-ring) bulk density
+//!    ([`BedReport::interior_bulk_density`], clear of the walls, floor and top), the bin average
+//!    ρ_b = m / (L_x L_y h) (kg/m³) and solid fraction φ = V_s / (L_x L_y h), the coordination
+//!    number and the widest gap between the bed and a side wall.
 //!
-//! Hitting the target bulk density ([`make`] with [`SettleFriction::Auto`]): the solid fraction
-//! falls monotonically with the looseness of the settling (frictionless spheres pack densely,
-//! φ ≈ 0.64; μ ≳ 0.5 gives random loose packing, φ ≈ 0.58–0.60; rolling friction loosens further,
-//! φ ≈ 0.53 at μ = 1, μr = 0.1) and consolidation keeps that order. So s is calibrated on
-//! a *trial column* — the bed's height, periodic along x over 12 particle diameters and, where
-//! the bin has side walls, walled along y at the width w = 2 / κ that has the bin's wall area per
-//! unit floor area κ = Σ_walled axes 2 / L (m⁻¹), so that the loosening next to walls is
-//! represented — by bracketing and false position (Illinois) on φ(s) − φ_target, all trials with
-//! the same seed; the full bed is then made with that s. If the full bed misses the target by
-//! more than [`DENSITY_TOLERANCE`], a corrective step shifts the trial target by the measured
-//! full-bed − trial offset, re-reads s from the trial curve and re-makes the bed; a second one,
-//! if needed, interpolates between the two full beds when they bracket the target (the closest
+//! Hitting the target bulk density ([`make`] with [`SettleFriction::Auto`]): what is calibrated
+//! is the interior bulk density, the soil the tools cut (as a cutting ring in the soil bin
+//! measures it); the bin average also counts the looser layer against the walls. Its solid
+//! fraction falls monotonically with the looseness of the settling (frictionless spheres pack
+//! densely, φ ≈ 0.64; μ ≳ 0.5 gives random loose packing, φ ≈ 0.58–0.60; rolling friction
+//! loosens further, φ ≈ 0.53 at μ = 1, μr = 0.1 — at the packing radii) and consolidation
+//! keeps that order. So s is calibrated on a *trial column* ([`trial_column`]: the bed's height,
+//! periodic 12 particle diameters square where the bin's interior is clear of its walls) by
+//! bracketing and false position (Illinois) on φ(s) − φ_target, all trials with the same seed;
+//! the full bed is then made with that s. If the full bed misses the target by more than
+//! [`DENSITY_TOLERANCE`], a corrective step shifts the trial target by the measured full-bed −
+//! trial offset, re-reads s from the trial curve and re-makes the bed; a second one, if
+//! needed, interpolates between the two full beds when they bracket the target (the closest
 //! bed is kept). Frictional consolidated packs scatter: two 5,000-particle trial columns of the
 //! default soil at μ = 1 that differ only in their width by 0.07 mm (so in the insertion) gave
-//! φ = 0.605 and 0.630, and the default bin at μ = 1, μr = 0.0046 came out 3.6 % looser than
-//! its trial column; the corrective steps are what make the full bed hit the target there
-//! (measured: 1150.1 kg/m³ for 1150 after two full beds). For a bin whose footprint is small (trial column ≥ 1/4 of it), the trials
-//! are made in the bin itself and the best one is the bed. A target looser than
-//! s = [`MAX_LOOSENESS`] gives is an error naming `bed.bulk_density` and the achievable range. A
-//! target denser than frictionless settling gives is pressed with the compaction lid, its
-//! height calibrated the same way ([`lid`]); one out of the lid's reach is an error too.
+//! φ = 0.605 and 0.630; the corrective steps are what make the full bed hit the target then.
+//! For a bin whose footprint is small (trial column ≥ 1/4 of it), the trials are made in the
+//! bin itself and the best one is the bed. A target looser than s = [`MAX_LOOSENESS`] gives is
+//! an error naming `bed.bulk_density` and the achievable range. A target denser than
+//! frictionless settling gives is pressed with the compaction lid, its height calibrated the
+//! same way ([`lid`]); one out of the lid's reach is an error too.
 //!
 //! A bed is saved as JSON with the positions and radii at full precision (round-trip exact), so
 //! a run that loads it starts from bit-identical positions.
@@ -95,7 +99,8 @@ pub struct BedReport {
     pub height_m: f64,
     /// Target bulk density (kg/m³).
     pub target_bulk_density: f64,
-    /// Achieved bulk density: particle mass / (L_x L_y h) (kg/m³).
+    /// Achieved bin-average bulk density: particle mass / (L_x L_y h) (kg/m³); it counts the
+    /// looser layer against the walls, see `interior_bulk_density`.
     pub bulk_density: f64,
     /// Achieved solid fraction: particle volume / (L_x L_y h).
     pub solid_fraction: f64,
@@ -139,8 +144,8 @@ pub struct BedReport {
     /// volume in the box inset [`INTERIOR_INSET_RADII`] R_max from every side wall (where the
     /// bin is at least [`INTERIOR_MIN_RADII`] R_max across; periodic axes whole) and 2 R_max
     /// from the floor and the trim height, sphere volumes cut exactly at the horizontal faces
-    /// and counted by centre across the vertical ones, × ρ_s. A cohesive bed that has pulled
-    /// away from the walls is denser inside than `bulk_density` says. `None` for older beds.
+    /// and counted by centre across the vertical ones, × ρ_s. The calibrated density
+    /// ([`BedReport::calibrated_bulk_density`]). `None` for older beds.
     #[serde(default)]
     pub interior_bulk_density: Option<f64>,
     /// Widest gap between a side wall and the bed (m): for each walled side, the distance from
@@ -160,16 +165,47 @@ const WALL_GAP_WARNING: f64 = 0.004;
 pub const INTERIOR_MIN_RADII: f64 = 30.0;
 
 impl BedReport {
+    /// The bulk density the calibration hits and a run's soil has (kg/m³): the interior
+    /// (cutting-ring) one, [`BedReport::interior_bulk_density`], where measured; the bin
+    /// average for older beds.
+    pub fn calibrated_bulk_density(&self) -> f64 {
+        self.interior_bulk_density.unwrap_or(self.bulk_density)
+    }
+
+    /// The solid fraction of [`BedReport::calibrated_bulk_density`].
+    pub fn calibrated_solid_fraction(&self) -> f64 {
+        if self.bulk_density > 0.0 {
+            self.solid_fraction * self.calibrated_bulk_density() / self.bulk_density
+        } else {
+            self.solid_fraction
+        }
+    }
+
+    /// What density the bed achieved, for logs: e.g. "interior (cutting-ring) bulk density
+    /// 1150.3 kg/m³ (target 1150.0, +0.03 %), solid fraction 0.6218, bin average 1139.0 kg/m³,
+    /// wall gap up to 0.0 mm".
+    pub fn density_text(&self) -> String {
+        let e = 100.0 * relative_error(self);
+        match self.interior_bulk_density {
+            Some(d) => format!(
+                "interior (cutting-ring) bulk density {d:.1} kg/m³ (target {:.1}, {e:+.2} %), \
+                 solid fraction {:.4}, bin average {:.1} kg/m³, wall gap up to {:.1} mm",
+                self.target_bulk_density,
+                self.calibrated_solid_fraction(),
+                self.bulk_density,
+                1e3 * self.wall_gap_m.unwrap_or(0.0)
+            ),
+            None => format!(
+                "bulk density {:.1} kg/m³ (target {:.1}, {e:+.2} %), solid fraction {:.4}",
+                self.bulk_density, self.target_bulk_density, self.solid_fraction
+            ),
+        }
+    }
+
     /// How the bed was packed, for logs: e.g. "settle friction 1.0000, rolling friction 0.0311,
     /// consolidated (calibrated)".
     pub fn packing_text(&self) -> String {
         let mut t = packing_text(self.settle_friction, self.settle_rolling_friction);
-        if let (Some(d), Some(g)) = (self.interior_bulk_density, self.wall_gap_m) {
-            t = format!(
-                "interior (cutting-ring) bulk density {d:.1} kg/m³, wall gap up to {:.1} mm, {t}",
-                1e3 * g
-            );
-        }
         if self.consolidated {
             t.push_str(", consolidated");
         }
@@ -219,8 +255,12 @@ pub struct BedTrial {
     pub particles: usize,
     /// Achieved solid fraction.
     pub solid_fraction: f64,
-    /// Achieved bulk density (kg/m³).
+    /// Achieved bulk density, bin average (kg/m³).
     pub bulk_density: f64,
+    /// Achieved interior (cutting-ring) bulk density (kg/m³), the calibrated one
+    /// ([`BedReport::interior_bulk_density`]); `None` in older records.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub interior_bulk_density: Option<f64>,
     /// Lowest position of the compaction lid (m), for a pressed trial.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub lid_height_m: Option<f64>,
@@ -377,66 +417,65 @@ fn trial_of(kind: &str, bed: &Bed) -> BedTrial {
         particles: bed.report.particles,
         solid_fraction: bed.report.solid_fraction,
         bulk_density: bed.report.bulk_density,
+        interior_bulk_density: bed.report.interior_bulk_density,
         lid_height_m: None,
     }
 }
 
+/// Relative error of the calibrated (interior) bulk density against the target.
 fn relative_error(r: &BedReport) -> f64 {
-    (r.bulk_density - r.target_bulk_density) / r.target_bulk_density
+    (r.calibrated_bulk_density() - r.target_bulk_density) / r.target_bulk_density
 }
 
 fn check_tolerance(r: &mut BedReport) {
-    if let (Some(inside), Some(gap)) = (r.interior_bulk_density, r.wall_gap_m) {
-        let e = inside / r.target_bulk_density - 1.0;
-        // a bed that has shrunk away from the walls (by more than a particle radius)
-        if e.abs() > DENSITY_TOLERANCE && gap > WALL_GAP_WARNING {
-            r.warnings.push(format!(
-                "the bed's interior (cutting-ring) bulk density is {inside:.1} kg/m³, {:+.1} % off \
-                 bed.bulk_density = {:.1} kg/m³; the bed has pulled up to {:.1} mm away from the \
-                 bin walls",
-                100.0 * e,
-                r.target_bulk_density,
-                1e3 * gap
-            ));
-        }
-    }
     let e = relative_error(r);
     if e.abs() > DENSITY_TOLERANCE {
         r.warnings.push(format!(
-            "achieved bulk density {:.1} kg/m³ is {:+.2} % off bed.bulk_density = {:.1} kg/m³ \
+            "achieved {} bulk density {:.1} kg/m³ is {:+.2} % off bed.bulk_density = {:.1} kg/m³ \
              (tolerance ±{:.1} %)",
-            r.bulk_density,
+            if r.interior_bulk_density.is_some() {
+                "interior (cutting-ring)"
+            } else {
+                "bin-average"
+            },
+            r.calibrated_bulk_density(),
             100.0 * e,
             r.target_bulk_density,
             100.0 * DENSITY_TOLERANCE
         ));
     }
+    if let Some(gap) = r.wall_gap_m.filter(|g| *g > WALL_GAP_WARNING) {
+        r.warnings.push(format!(
+            "the bed has pulled up to {:.1} mm away from the bin walls (bin-average bulk \
+             density {:.1} kg/m³)",
+            1e3 * gap,
+            r.bulk_density
+        ));
+    }
 }
 
-/// The trial column for calibrating the settle friction of `s`'s bed (SPEC §5): the bed's
-/// height, periodic along x over 12 R_max-diameters and, where the bin has side walls, walled
-/// along y at the width w = 2 / κ with κ = Σ_walled axes 2 / L (m⁻¹) the bin's wall area per
-/// unit floor area (periodic along y over 12 diameters for a bin with no side walls). `None`
-/// when the column would cover a quarter of the bin's footprint or more: then the bin itself is
-/// the trial.
+/// The trial column for calibrating the looseness of `s`'s bed (SPEC §5): the bed's height,
+/// and along each horizontal axis either 12 R_max-diameters and periodic — where the bin's
+/// interior density is measured clear of the walls ([`BedReport::interior_bulk_density`]: the
+/// axis is periodic, or walled and at least [`INTERIOR_MIN_RADII`] R_max across) — or, on a
+/// narrower walled axis, whose whole width (walls included) the interior measure takes, the
+/// bin's own width and walls. `None` when the column would cover a quarter of the bin's
+/// footprint or more: then the bin itself is the trial.
 pub fn trial_column(s: &Scenario) -> Option<Scenario> {
     let spec = s.bed.as_ref()?;
-    let d = 2.0 * size_distribution(&spec.radius).max_radius();
-    let [lx, ly, lz] = s.bin.size;
-    let walled = |axis: &str| !s.bin.periodic.iter().any(|a| a == axis);
-    let kappa = if walled("x") { 2.0 / lx } else { 0.0 } + if walled("y") { 2.0 / ly } else { 0.0 };
-    let a = 12.0 * d;
-    let (w, periodic) = if kappa > 0.0 {
-        (2.0 / kappa, vec!["x".to_string()])
-    } else {
-        (12.0 * d, vec!["x".to_string(), "y".to_string()])
-    };
-    if a * w >= 0.25 * lx * ly {
+    let r_max = size_distribution(&spec.radius).max_radius();
+    let mut t = s.clone();
+    t.bin.periodic.clear();
+    for (a, axis) in ["x", "y"].into_iter().enumerate() {
+        let walled = !s.bin.periodic.iter().any(|p| p == axis);
+        if !walled || s.bin.size[a] >= INTERIOR_MIN_RADII * r_max {
+            t.bin.size[a] = 24.0 * r_max;
+            t.bin.periodic.push(axis.to_string());
+        }
+    }
+    if t.bin.size[0] * t.bin.size[1] >= 0.25 * s.bin.size[0] * s.bin.size[1] {
         return None;
     }
-    let mut t = s.clone();
-    t.bin.size = [a, w, lz];
-    t.bin.periodic = periodic;
     t.particles.clear();
     t.tools.clear();
     Some(t)
@@ -514,7 +553,7 @@ fn calibrated(scenario: &Scenario, spec: &BedSpec) -> Result<Bed, BedError> {
      -> Result<f64, BedError> {
         let bed = settle_with(trial_s, Packing::at(s))?;
         trials.push(trial_of(kind, &bed));
-        let phi = bed.report.solid_fraction;
+        let phi = bed.report.calibrated_solid_fraction();
         points.push((s, phi));
         if trial.is_none() {
             bin_beds.push((s, bed));
@@ -633,7 +672,7 @@ fn correct_in_bin(
     mut make: impl FnMut(f64) -> Result<Bed, BedError>,
 ) -> Result<Bed, BedError> {
     let (x0, mut bed) = first;
-    let mut bin_points = vec![(x0, bed.report.solid_fraction)];
+    let mut bin_points = vec![(x0, bed.report.calibrated_solid_fraction())];
     let mut sorted = points.to_vec();
     sorted.sort_by(|a, b| a.0.total_cmp(&b.0));
     for _ in 0..steps {
@@ -653,7 +692,7 @@ fn correct_in_bin(
             break;
         }
         let b = make(x)?;
-        bin_points.push((x, b.report.solid_fraction));
+        bin_points.push((x, b.report.calibrated_solid_fraction()));
         bed = closest([bed, b]);
     }
     Ok(bed)
@@ -743,16 +782,19 @@ pub fn settle(scenario: &Scenario, settle_friction: f64) -> Result<Bed, BedError
 fn settle_with(scenario: &Scenario, packing: Packing) -> Result<Bed, BedError> {
     let spec = bed_spec(scenario)?;
     let rho_s = solid_density(scenario, spec)?;
+    // the densest settled pack: frictionless, at the radii the consolidation restores
+    let densest = FILL_SOLID_FRACTION * PackingRadius::of(scenario)?.volume_gain();
     let fill_mass = FILL_SURPLUS
-        * (spec.bulk_density / rho_s).max(FILL_SOLID_FRACTION)
+        * (spec.bulk_density / rho_s).max(densest)
         * rho_s
         * scenario.bin.size[0]
         * scenario.bin.size[1]
         * spec.height;
-    let (world, mut warnings) = settled_pack(scenario, packing, fill_mass)?;
+    let (pack, mut warnings) = settled_pack(scenario, packing, fill_mass)?;
     if spec.consolidate {
-        let (t, n) = (world.time(), world.steps());
-        let c = consolidation::consolidate(scenario, &world, None)?;
+        let (t, n) = (pack.world.time(), pack.world.steps());
+        let (positions, _) = in_id_order(pack.world.particles());
+        let c = consolidation::consolidate(scenario, &positions, &pack.radii, None)?;
         warnings.extend(c.warnings);
         let mut bed = trim(c.world, scenario, packing, warnings)?;
         bed.report.consolidated = true;
@@ -760,23 +802,78 @@ fn settle_with(scenario: &Scenario, packing: Packing) -> Result<Bed, BedError> {
         bed.report.settle_steps += n;
         return Ok(bed);
     }
-    trim(world, scenario, packing, warnings)
+    trim(pack.world, scenario, packing, warnings)
 }
 
-/// Steps 1–2 of the module doc: the bin filled with `fill_mass` (kg) and settled to rest under
-/// `packing`, untrimmed, with the settling's warnings.
+/// A settled, untrimmed pack: the packing world, whose particles have their packing radii
+/// ([`PackingRadius`]), and the bed radii (m) in id order.
+pub(super) struct SettledPack {
+    pub world: World,
+    pub radii: Vec<f64>,
+}
+
+/// Steps 1–2 of the module doc: the bin filled with `fill_mass` (kg, at the bed radii) and
+/// settled to rest under `packing`, untrimmed, with the settling's warnings.
 fn settled_pack(
     scenario: &Scenario,
     packing: Packing,
     fill_mass: f64,
-) -> Result<(World, Vec<String>), BedError> {
+) -> Result<(SettledPack, Vec<String>), BedError> {
     let mut world = packing_world(scenario, packing)?;
-    fill(&mut world, scenario, fill_mass)?;
+    let radii = fill(
+        &mut world,
+        scenario,
+        fill_mass,
+        &PackingRadius::of(scenario)?,
+    )?;
     let dt = world.time_step(PACKING_STEP_FRACTION)?.dt;
     let warnings = settle_to_rest(&mut world, scenario, dt, 0.5)?
         .into_iter()
         .collect();
-    Ok((world, warnings))
+    Ok((SettledPack { world, radii }, warnings))
+}
+
+/// The radius a bed particle packs at (step 2 of the module doc), smaller than its own by
+/// half the overlap at rest of a pair of it under the scenario's own bed–bed law
+/// ([`tilth_contact::PairLaw::rest_overlap`], R* = R/2): r_pack = R − δ₀/2. A pack settled at
+/// these radii has, at its own radii, every contact at the overlap where the cohesive law
+/// holds it at rest, so consolidation does not pull the whole contact network in by δ₀ per
+/// contact. Settled at R, a JKR pack shrinks by δ₀/(2R) ≈ 6 % each way (the default soil),
+/// away from the bin walls, and its interior ends up ≈ 15 % denser than the bin average.
+/// r_pack = R when the bed is not consolidated (the run then relaxes it, [`crate::relax`]) or
+/// the law has no attraction.
+pub(super) struct PackingRadius {
+    law: Option<tilth_contact::PairLaw>,
+    r_max: f64,
+}
+
+impl PackingRadius {
+    pub fn of(scenario: &Scenario) -> Result<PackingRadius, BedError> {
+        let spec = bed_spec(scenario)?;
+        let r_max = size_distribution(&spec.radius).max_radius();
+        if !spec.consolidate {
+            return Ok(PackingRadius { law: None, r_max });
+        }
+        let table = build::material_table(scenario)?;
+        let m = build::material_index(scenario, &spec.material);
+        Ok(PackingRadius {
+            law: Some(*table.law(m, m)),
+            r_max,
+        })
+    }
+
+    /// Packing radius (m) of a particle of radius `r` (m).
+    pub fn of_radius(&self, r: f64) -> f64 {
+        self.law
+            .as_ref()
+            .map_or(r, |law| r - 0.5 * law.rest_overlap(0.5 * r, false))
+    }
+
+    /// (R / r_pack)³ of the largest particle: how much denser, at the bed radii, a pack is
+    /// than at its packing radii (≥ 1).
+    pub fn volume_gain(&self) -> f64 {
+        (self.r_max / self.of_radius(self.r_max)).powi(3)
+    }
 }
 
 /// The bed's spec, or an error when the scenario has none.
@@ -884,9 +981,15 @@ pub(crate) fn packing_world(scenario: &Scenario, packing: Packing) -> Result<Wor
     Ok(build::world(&packing)?)
 }
 
-/// Step 1 of the module doc: insert `fill_mass` (kg) of bed particles on a loose jittered
-/// lattice from the floor up (radii and jitter seeded by `scenario.seed`).
-fn fill(world: &mut World, scenario: &Scenario, fill_mass: f64) -> Result<(), BedError> {
+/// Step 1 of the module doc: insert `fill_mass` (kg, at the bed radii) of bed particles on a
+/// loose jittered lattice from the floor up (radii and jitter seeded by `scenario.seed`), each
+/// at its packing radius; returns the bed radii (m) in insertion (id) order.
+fn fill(
+    world: &mut World,
+    scenario: &Scenario,
+    fill_mass: f64,
+    packing_radius: &PackingRadius,
+) -> Result<Vec<f64>, BedError> {
     let spec = bed_spec(scenario)?;
     let seed = scenario.seed;
     let mat = build::material_index(scenario, &spec.material);
@@ -930,13 +1033,13 @@ fn fill(world: &mut World, scenario: &Scenario, fill_mass: f64) -> Result<(), Be
                     (j as f64 + 0.5) * ly / ny as f64 + rng.gen_range(-jitter..=jitter),
                     z + rng.gen_range(-jitter..=jitter),
                 );
-                world.add_particle(c, r, mat)?;
+                world.add_particle(c, packing_radius.of_radius(r), mat)?;
                 mass += m_density * 4.0 / 3.0 * std::f64::consts::PI * r.powi(3);
                 k += 1;
             }
         }
     }
-    Ok(())
+    Ok(radii[..k].to_vec())
 }
 
 /// Mass of the largest bed particle (kg).
