@@ -277,7 +277,8 @@ impl RadiusSpec {
 pub struct BedSpec {
     pub material: String,
     pub radius: RadiusSpec,
-    /// Target bulk density, kg/m³ (paper: 1150).
+    /// Target bulk density, kg/m³ (paper: 1150): of the bed's interior, as a cutting ring
+    /// samples it (`tilth_study::bed::BedReport::interior_bulk_density`).
     pub bulk_density: f64,
     /// Bed height after trimming, m (paper: 0.2).
     pub height: f64,
@@ -289,7 +290,9 @@ pub struct BedSpec {
     pub settle_time: f64,
     /// Consolidate the settled pack under the scenario's own contact laws before trimming, so
     /// that the bed's bulk density is that of the soil the run tills (a JKR soil sinks several
-    /// per cent when its cohesion switches on); needed for the compaction lid. Default true.
+    /// per cent when its cohesion switches on); needed for the compaction lid. A consolidated
+    /// bed is packed at radii shrunk by half the soil law's overlap at rest, so that it does
+    /// not pull away from the walls. Default true.
     #[serde(default = "default_true")]
     pub consolidate: bool,
 }

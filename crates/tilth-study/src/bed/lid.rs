@@ -25,7 +25,11 @@
 //! (γ = 61.55 J/m², filled for 1340 kg/m³), the frictionless consolidated pack has φ = 0.712
 //! and pressing it 22–26 mm at peak pressures of 23–42 kPa leaves φ = 0.709 after the lid lifts;
 //! the cohesionless soil of the tests, pressed at 76 kPa, comes back 2.6 % looser. The densest bed is then
-//! the frictionless consolidated one, and a target above it is refused with that range.
+//! the frictionless consolidated one, and a target above it is refused with that range. (Those
+//! figures are for packs settled at the particles' own radii; packed at R − δ₀/2 (module
+//! [`super`], step 2), a cohesive soil's frictionless consolidated pack is denser still — φ ≈
+//! 0.79 inside for the default soil — so for it the lid is reached only by targets that the
+//! validation already refuses.)
 
 use serde::{Deserialize, Serialize};
 
