@@ -316,12 +316,7 @@ impl PairLaw {
             }
             Normal::Jkr { .. } => 0.0,
         };
-        let f_coh = if delta > 0.0 {
-            self.cohesion_k * self.cohesion_area.factor(against_geometry) * r_star * delta
-        } else {
-            0.0
-        };
-        f_el - f_coh
+        f_el - self.cohesion_k * self.cohesion_area.area(r_star, delta, against_geometry)
     }
 
     /// Overlap at rest (m): the overlap δ₀ ≥ 0 at which the static normal force

@@ -50,7 +50,8 @@ enum BedCommand {
         out: PathBuf,
         /// Sliding friction between particles while settling (packing law, no rolling
         /// friction), ≥ 0. Default: the packing's looseness (sliding, then rolling friction) is
-        /// calibrated on trial columns so that the consolidated bed's interior (cutting-ring) density reaches `bed.bulk_density`.
+        /// calibrated on trial columns so that the consolidated bed's interior (cutting-ring)
+        /// density reaches `bed.bulk_density`.
         #[arg(long)]
         settle_friction: Option<f64>,
     },

@@ -37,7 +37,7 @@ use super::consolidation::{consolidate, top_surface, Lid};
 use super::{
     bed_spec, check_tolerance, closest, correct_in_bin, illinois, settled_pack, size_distribution,
     solid_density, trial_description, trim, Bed, BedError, BedSpec, BedTrial, Packing,
-    DENSITY_TOLERANCE, FILL_SURPLUS, MAX_TRIALS, TRIAL_TOLERANCE,
+    PackingRadius, DENSITY_TOLERANCE, FILL_SURPLUS, MAX_TRIALS, TRIAL_TOLERANCE,
 };
 use crate::scenario::{NormalKind, Scenario};
 
@@ -75,7 +75,8 @@ pub(super) fn dense_pack(scenario: &Scenario) -> Result<Pack, BedError> {
     let spec = bed_spec(scenario)?;
     let [lx, ly, _] = scenario.bin.size;
     let fill_mass = FILL_SURPLUS * spec.bulk_density * lx * ly * spec.height;
-    let (pack, warnings) = settled_pack(scenario, Packing::DENSE, fill_mass)?;
+    let packing_radius = PackingRadius::of(scenario)?;
+    let (pack, warnings) = settled_pack(scenario, Packing::DENSE, &packing_radius, fill_mass)?;
     let (positions, _) = super::in_id_order(pack.world.particles());
     Ok(Pack {
         positions,

@@ -158,7 +158,7 @@ pub struct BedReport {
 /// side walls.
 pub const INTERIOR_INSET_RADII: f64 = 8.0;
 
-/// A wall gap wider than this (m) with an interior off the target is warned about.
+/// A wall gap wider than this (m) is warned about: the bed has pulled away from the walls.
 const WALL_GAP_WARNING: f64 = 0.004;
 
 /// A walled axis is inset only where the bin is at least this many R_max across.
@@ -782,15 +782,16 @@ pub fn settle(scenario: &Scenario, settle_friction: f64) -> Result<Bed, BedError
 fn settle_with(scenario: &Scenario, packing: Packing) -> Result<Bed, BedError> {
     let spec = bed_spec(scenario)?;
     let rho_s = solid_density(scenario, spec)?;
+    let packing_radius = PackingRadius::of(scenario)?;
     // the densest settled pack: frictionless, at the radii the consolidation restores
-    let densest = FILL_SOLID_FRACTION * PackingRadius::of(scenario)?.volume_gain();
+    let densest = FILL_SOLID_FRACTION * packing_radius.volume_gain();
     let fill_mass = FILL_SURPLUS
         * (spec.bulk_density / rho_s).max(densest)
         * rho_s
         * scenario.bin.size[0]
         * scenario.bin.size[1]
         * spec.height;
-    let (pack, mut warnings) = settled_pack(scenario, packing, fill_mass)?;
+    let (pack, mut warnings) = settled_pack(scenario, packing, &packing_radius, fill_mass)?;
     if spec.consolidate {
         let (t, n) = (pack.world.time(), pack.world.steps());
         let (positions, _) = in_id_order(pack.world.particles());
@@ -812,20 +813,17 @@ pub(super) struct SettledPack {
     pub radii: Vec<f64>,
 }
 
-/// Steps 1–2 of the module doc: the bin filled with `fill_mass` (kg, at the bed radii) and
-/// settled to rest under `packing`, untrimmed, with the settling's warnings.
+/// Steps 1–2 of the module doc: the bin filled with `fill_mass` (kg, at the bed radii), each
+/// particle at its `packing_radius`, and settled to rest under `packing`, untrimmed, with the
+/// settling's warnings.
 fn settled_pack(
     scenario: &Scenario,
     packing: Packing,
+    packing_radius: &PackingRadius,
     fill_mass: f64,
 ) -> Result<(SettledPack, Vec<String>), BedError> {
     let mut world = packing_world(scenario, packing)?;
-    let radii = fill(
-        &mut world,
-        scenario,
-        fill_mass,
-        &PackingRadius::of(scenario)?,
-    )?;
+    let radii = fill(&mut world, scenario, fill_mass, packing_radius)?;
     let dt = world.time_step(PACKING_STEP_FRACTION)?.dt;
     let warnings = settle_to_rest(&mut world, scenario, dt, 0.5)?
         .into_iter()
