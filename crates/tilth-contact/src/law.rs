@@ -2,7 +2,7 @@
 //! tangential spring with Coulomb limit and CDT rolling, composed like LAMMPS `pair granular`
 //! (SPEC §3). One [`PairLaw`] per material pair; [`PairLaw::compute`] is the engine's hot loop:
 //! a `match` on a small enum, no allocation, everything radius-independent precomputed; JKR
-//! warm-starts its root from the history and takes R*^{1/3} from the caller's [`RadiusCache`].
+//! reads its root from the universal JKR curve and takes R*^{1/3} from the caller's [`RadiusCache`].
 
 use glam::DVec3;
 
@@ -119,12 +119,6 @@ pub struct ContactHistory {
     pub shear: [f64; 3],
     /// Hysteretic JKR: the pair has touched (δ ≥ 0) and not yet broken (δ < −δc).
     pub bonded: bool,
-    /// JKR: √a (m^{1/2}) of the last evaluation, the warm start of the next root solve
-    /// ([`crate::normal::jkr::largest_quartic_root_from`]); 0 = none. Only a starting point:
-    /// the solver converges to the same root whatever it holds, so f32 is enough (and keeps the
-    /// history at 32 bytes).
-    #[serde(default)]
-    pub sqrt_a: f32,
 }
 
 /// A one-entry memo of R* ↦ R*^{1/3} for the JKR law's hot loop: in a monodisperse (or
@@ -134,6 +128,7 @@ pub struct ContactHistory {
 pub struct RadiusCache {
     r: f64,
     cbrt: f64,
+    inv_cbrt: f64,
 }
 
 impl Default for RadiusCache {
@@ -142,6 +137,7 @@ impl Default for RadiusCache {
         RadiusCache {
             r: f64::NAN,
             cbrt: f64::NAN,
+            inv_cbrt: f64::NAN,
         }
     }
 }
@@ -150,11 +146,18 @@ impl RadiusCache {
     /// R*^{1/3} for R* = `r` (m).
     #[inline]
     pub fn cbrt(&mut self, r: f64) -> f64 {
+        self.cbrt_and_inverse(r).0
+    }
+
+    /// (R*^{1/3}, 1/R*^{1/3}) for R* = `r` (m).
+    #[inline]
+    pub fn cbrt_and_inverse(&mut self, r: f64) -> (f64, f64) {
         if r != self.r {
             self.r = r;
             self.cbrt = r.cbrt();
+            self.inv_cbrt = 1.0 / self.cbrt;
         }
-        self.cbrt
+        (self.cbrt, self.inv_cbrt)
     }
 }
 
@@ -400,7 +403,7 @@ impl PairLaw {
                 (f, f, 0.4 * f * d)
             }
             Normal::Jkr { jkr, hysteretic } => {
-                let r_cbrt = cache.cbrt(r);
+                let (r_cbrt, inv_r_cbrt) = cache.cbrt_and_inverse(r);
                 if d >= 0.0 {
                     history.bonded = true;
                 } else if d.is_nan()
@@ -410,9 +413,8 @@ impl PairLaw {
                     *history = ContactHistory::default();
                     return None;
                 }
-                // Warm start from the last step's √a (SPEC §3 JKR; same largest root).
-                let x = jkr.sqrt_contact_radius_from(d, r, history.sqrt_a as f64, r_cbrt);
-                history.sqrt_a = x as f32;
+                // √a from the universal JKR curve (SPEC §3 JKR; the largest root).
+                let x = jkr.sqrt_contact_radius_curve(d, r, r_cbrt, inv_r_cbrt);
                 let a = x * x;
                 let inv_r = 1.0 / r;
                 // 4E*a³/(3R*) and 4√(πγE*) a^{3/2} = coeff·a·√a (N).

@@ -495,32 +495,56 @@ fn warm_started_solver_finds_the_same_largest_root_from_any_start() {
     println!("warm-started JKR solver: worst residual {worst_res:.2e}, worst distance from the cold root {worst_ulps:.1} ulp");
 }
 
+/// ISSUE 13: the law reads √a from the universal JKR curve (one table for every pair and
+/// radius, one Newton step). Against Newton's method iterated to convergence from the safe start
+/// (the solver it replaced), over 2 × 10⁵ random contacts — γ from 1 to 500 J/m², E* from
+/// 10⁵ to 10¹¹ Pa, R* from 0.1 to 50 mm, δ from the cut-off −δc to 0.5 R*, the cut-off itself
+/// and δ = 0 included — √a agrees to ≤ 1e-12 relative and the force to ≤ 1e-12 of
+/// max(|F|, πγR*) (the force itself crosses zero, where πγR* is its scale).
 #[test]
-fn law_with_history_warm_start_matches_a_fresh_solve() {
-    // A slow load–unload cycle through the law (the history carries √a from step to step)
-    // gives the same force as a fresh solve (no history) at every δ, to a few ulps.
+fn the_universal_curve_gives_the_iterated_solvers_root_to_1e12() {
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(13);
+    let (mut worst_x, mut worst_f): (f64, f64) = (0.0, 0.0);
+    for k in 0..200_000 {
+        let gamma = 10f64.powf(rng.gen_range(0.0..2.7));
+        let e_star = 10f64.powf(rng.gen_range(5.0..11.0));
+        let r = 10f64.powf(rng.gen_range(-4.0..-1.3));
+        let jkr = Jkr::new(gamma, e_star);
+        let dc = jkr.critical_separation(r);
+        let d = match k % 50 {
+            0 => -dc,
+            1 => 0.0,
+            _ => rng.gen_range(-dc..0.5 * r),
+        };
+        let (rc, irc) = (r.cbrt(), 1.0 / r.cbrt());
+        let curve = jkr.sqrt_contact_radius_curve(d, r, rc, irc);
+        let p = r * (4.0 * PI * gamma / e_star).sqrt();
+        let iterated = largest_quartic_root(p, d * r);
+        let ex = ((curve - iterated) / iterated).abs();
+        let (ac, ai) = (curve * curve, iterated * iterated);
+        let fi = jkr.force(ai, r);
+        let ef = (jkr.force(ac, r) - fi).abs() / fi.abs().max(PI * gamma * r);
+        assert!(
+            ex <= 1e-12 && ef <= 1e-12,
+            "γ = {gamma}, E* = {e_star}, R* = {r}, δ = {d}: √a {curve} vs {iterated}"
+        );
+        worst_x = worst_x.max(ex);
+        worst_f = worst_f.max(ef);
+    }
+    // and the law uses it: a load–unload cycle gives the cold solve's force
     let l = law(GAMMA, JkrVariant::Edem);
+    let jkr = Jkr::new(GAMMA, effective_youngs_modulus(&SOIL, &SOIL));
     let dc = l.range(R_STAR);
     let mut h = ContactHistory::default();
-    let mut worst: f64 = 0.0;
-    for k in 0..=4000 {
-        let s = k as f64 / 4000.0;
+    for k in 0..=400 {
+        let s = k as f64 / 400.0;
         let d = -dc + (dc + 2e-4) * (1.0 - (2.0 * s - 1.0).abs());
-        let warm = l.compute(&at_rest(d), &mut h).unwrap();
-        let fresh = l
-            .compute(&at_rest(d), &mut ContactHistory::default())
-            .unwrap();
-        assert!(h.sqrt_a > 0.0);
-        let e = rel(warm.normal_force, fresh.normal_force);
-        worst = worst.max(e);
-        assert!(
-            e < 1e-13,
-            "δ = {d}: {} vs {}",
-            warm.normal_force,
-            fresh.normal_force
-        );
+        let f = l.compute(&at_rest(d), &mut h).unwrap().normal_force;
+        let want = jkr.force(jkr.contact_radius(d, R_STAR), R_STAR);
+        assert!((f - want).abs() <= 1e-12 * PI * GAMMA * R_STAR, "δ = {d}: {f} vs {want}");
     }
-    println!("JKR law, warm vs fresh start: worst relative force difference {worst:.2e}");
+    println!("universal JKR curve: worst √a error {worst_x:.2e}, worst force error {worst_f:.2e}");
 }
 
 /// The cut-off stiffness dF/dδ just inside −δc equals the finite-difference slope of the law's

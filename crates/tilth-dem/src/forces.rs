@@ -78,49 +78,95 @@ impl Violation {
     }
 }
 
-/// The sleep state the force pass reads (see `WorldConfig::sleep`): pairs of two sleepers are
-/// skipped, and a sleeper listed with an awake partner faster than the sleep speed is flagged
-/// to wake (a flag set by any thread: the same result in any order).
+/// The sleep state the force pass reads (see `WorldConfig::sleep`). Flags are set by any
+/// thread with an atomic OR: the same result in any order.
 #[derive(Clone, Copy)]
 pub(crate) struct SleepView<'a> {
     pub asleep: &'a [u8],
+    /// 1 where the particle changed state at the end of the last step.
+    pub changed: &'a [u8],
     pub wake: &'a [std::sync::atomic::AtomicU8],
     /// Sleep speed squared (m²/s²).
     pub speed2: f64,
-    /// Evaluate sleeping pairs and wall contacts too (their forces go to sleepers, which ignore
-    /// them; their energy makes the elastic energy whole for the energy check). A sleeping
-    /// pair's evaluation leaves its history as it was: nothing moves relative to the other.
+    /// Evaluate the pairs and wall contacts of sleepers too, for their elastic energy only (the
+    /// energy check needs it whole); their forces are not added, so a sleeper's force stays the
+    /// sum over its awake partners. A sleeping pair's evaluation leaves its history as it was:
+    /// nothing moves relative to the other.
     pub evaluate_all: bool,
 }
 
+/// Wake flag bits (see [`SleepView`]): wake up; take a new reference force.
+pub(crate) const WAKE: u8 = 1;
+pub(crate) const REBASE: u8 = 2;
+
+/// What the pair pass does with one listed pair when sleep is on.
+#[derive(Clone, Copy, PartialEq, Eq)]
+pub(crate) enum PairMode {
+    /// Evaluate and add the forces.
+    Full,
+    /// Evaluate for the elastic energy only (two sleepers on an energy-check step).
+    Energy,
+    /// Not evaluated (two sleepers).
+    Skip,
+}
+
 impl SleepView<'_> {
-    /// Whether the pair (i, j) is to be skipped (both asleep); flags a sleeper to wake when its
-    /// partner is awake and fast.
+    /// What to do with the pair (i, j). A sleeper is flagged to wake when its awake partner is
+    /// faster than the sleep speed, and to take a new reference force when the pair has just
+    /// joined or left the set of pairs that act on it (the partner changed state).
     #[inline(always)]
-    pub fn skip_pair(&self, i: usize, j: usize, vel: &[DVec3]) -> bool {
+    pub fn pair_mode(&self, i: usize, j: usize, vel: &[DVec3]) -> PairMode {
         let (ai, aj) = (self.asleep[i], self.asleep[j]);
+        if ai | aj == 0 {
+            return PairMode::Full;
+        }
         if ai & aj != 0 {
-            return !self.evaluate_all;
-        }
-        if ai | aj != 0 {
-            let (awake, sleeper) = if ai != 0 { (j, i) } else { (i, j) };
-            if vel[awake].length_squared() > self.speed2 {
-                self.wake[sleeper].store(1, std::sync::atomic::Ordering::Relaxed);
+            if self.changed[i] != 0 {
+                self.flag(j, REBASE);
             }
+            if self.changed[j] != 0 {
+                self.flag(i, REBASE);
+            }
+            return if self.evaluate_all {
+                PairMode::Energy
+            } else {
+                PairMode::Skip
+            };
         }
-        false
+        let (awake, sleeper) = if ai != 0 { (j, i) } else { (i, j) };
+        if vel[awake].length_squared() > self.speed2 {
+            self.flag(sleeper, WAKE);
+        } else if self.changed[awake] != 0 {
+            self.flag(sleeper, REBASE);
+        }
+        PairMode::Full
     }
 
-    /// Whether the wall contacts of slot i are to be skipped (asleep).
+    /// What to do with the wall contacts of slot i: a sleeper's are not part of its force.
     #[inline(always)]
-    pub fn skip_wall(&self, i: usize) -> bool {
-        self.asleep[i] != 0 && !self.evaluate_all
+    pub fn wall_mode(&self, i: usize) -> PairMode {
+        if self.asleep[i] == 0 {
+            PairMode::Full
+        } else if self.evaluate_all {
+            PairMode::Energy
+        } else {
+            PairMode::Skip
+        }
     }
 
     /// Flags slot i to wake (or, if awake, to restart its quiet count).
     #[inline(always)]
     pub fn wake(&self, i: usize) {
-        self.wake[i].store(1, std::sync::atomic::Ordering::Relaxed);
+        self.flag(i, WAKE);
+    }
+
+    #[inline(always)]
+    fn flag(&self, i: usize, bit: u8) {
+        use std::sync::atomic::Ordering::Relaxed;
+        let w = &self.wake[i];
+        if w.load(Relaxed) & bit == 0 {
+            w.fetch_or(bit, Relaxed);
+        }
     }
 }
 
@@ -452,7 +498,11 @@ impl Pass<'_> {
             let (mut fi, mut ti, mut ri, mut ei) = (DVec3::ZERO, DVec3::ZERO, DVec3::ZERO, 0.0);
             for p in s..e {
                 let j = self.js[p] as usize;
-                if k.sleep.is_some_and(|sl| sl.skip_pair(i, j, k.vel)) {
+                let mode = match k.sleep {
+                    Some(sl) => sl.pair_mode(i, j, k.vel),
+                    None => PairMode::Full,
+                };
+                if mode == PairMode::Skip {
                     continue;
                 }
                 let Some(c) = k.pair_cached(
@@ -465,10 +515,13 @@ impl Pass<'_> {
                 ) else {
                     continue;
                 };
+                ei += c.elastic_energy;
+                if mode == PairMode::Energy {
+                    continue;
+                }
                 fi += c.force;
                 ti += c.torque_i;
                 ri += c.rolling_i;
-                ei += c.elastic_energy;
                 if j < win_end {
                     let l = j - row0;
                     w.force[l] -= c.force;
@@ -515,10 +568,18 @@ pub(crate) fn walls(
     for c in 0..contacts.particle.len() {
         let i = contacts.particle[c] as usize;
         let w = contacts.wall[c] as usize;
-        if k.sleep.is_some_and(|sl| sl.skip_wall(i)) {
+        let mode = match k.sleep {
+            Some(sl) => sl.wall_mode(i),
+            None => PairMode::Full,
+        };
+        if mode == PairMode::Skip {
             continue;
         }
         if let Some((f, point)) = k.wall(i, w, &walls[w], &mut contacts.history[c], &mut v) {
+            if mode == PairMode::Energy {
+                elastic[i] += f.elastic_energy;
+                continue;
+            }
             p_force[i] += f.force;
             p_torque[i] += f.torque_i;
             p_rolling[i] += f.rolling_i;

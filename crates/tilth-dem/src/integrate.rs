@@ -133,21 +133,31 @@ pub(crate) fn drift(
     }
 }
 
-/// The sleep state machine of `WorldConfig::sleep`, run after the second kick: a woken particle
-/// (flag in `wake`) wakes with zero velocity and the static force −m g (it rested on its
-/// support, so the next half kick does not move it); an awake one slower than `speed` (m/s,
-/// |v| and |ω|R) counts a quiet step, and after `steps` of them falls asleep with v = ω = 0.
-/// Deterministic: each particle reads only its own state and flag.
+/// The sleep state machine of `WorldConfig::sleep`, run after the second kick. Deterministic:
+/// each particle reads only its own state and flags.
+/// - An awake particle slower than `speed` (m/s, |v| and |ω|R) counts a quiet step; after
+///   `steps` of them it falls asleep with v = ω = 0.
+/// - A sleeper's contact force F is the sum over its awake partners (pairs of two sleepers are
+///   frozen: neither moves). It takes F as its reference F_ref on the step after it fell
+///   asleep, and wakes when its imbalance D = F − F_ref exceeds `force_change` × its weight
+///   m|g|: a bond being loaded, however slowly.
+/// - When a neighbour falls asleep or wakes, a pair leaves or joins the sum F. On that step the
+///   reference moves with it, F_ref = F − D (D of the step before), so that the load built up so
+///   far is kept; only that one step's own change goes unseen.
+/// - It also wakes when flagged (a fast awake partner, a moving tool nearby). A woken particle
+///   starts at rest with the force −m g + (F − F_ref): at sleep time it was in balance under
+///   its frozen pairs, its reference and its weight.
 pub(crate) struct SleepStep<'a> {
     pub speed: f64,
     pub steps: u32,
+    pub force_change: f64,
     pub radius: &'a [f64],
     pub mass: &'a [f64],
     pub gravity: DVec3,
     pub wake: &'a [std::sync::atomic::AtomicU8],
 }
 
-/// Mutable per-particle state the sleep step changes.
+/// Mutable per-particle state the sleep step changes (slices of the same slots).
 pub(crate) struct SleepState<'a> {
     pub vel: &'a mut [DVec3],
     pub omega: &'a mut [DVec3],
@@ -156,88 +166,126 @@ pub(crate) struct SleepState<'a> {
     pub torque: &'a mut [DVec3],
     pub asleep: &'a mut [u8],
     pub quiet: &'a mut [u32],
+    pub changed: &'a mut [u8],
+    pub reference: &'a mut [DVec3],
+    pub imbalance: &'a mut [DVec3],
+}
+
+impl<'a> SleepState<'a> {
+    fn len(&self) -> usize {
+        self.vel.len()
+    }
+
+    fn split_at(self, mid: usize) -> (SleepState<'a>, SleepState<'a>) {
+        let (v0, v1) = self.vel.split_at_mut(mid);
+        let (w0, w1) = self.omega.split_at_mut(mid);
+        let (p0, p1) = self.vel_pred.split_at_mut(mid);
+        let (f0, f1) = self.force.split_at_mut(mid);
+        let (t0, t1) = self.torque.split_at_mut(mid);
+        let (a0, a1) = self.asleep.split_at_mut(mid);
+        let (q0, q1) = self.quiet.split_at_mut(mid);
+        let (c0, c1) = self.changed.split_at_mut(mid);
+        let (r0, r1) = self.reference.split_at_mut(mid);
+        let (d0, d1) = self.imbalance.split_at_mut(mid);
+        (
+            SleepState {
+                vel: v0,
+                omega: w0,
+                vel_pred: p0,
+                force: f0,
+                torque: t0,
+                asleep: a0,
+                quiet: q0,
+                changed: c0,
+                reference: r0,
+                imbalance: d0,
+            },
+            SleepState {
+                vel: v1,
+                omega: w1,
+                vel_pred: p1,
+                force: f1,
+                torque: t1,
+                asleep: a1,
+                quiet: q1,
+                changed: c1,
+                reference: r1,
+                imbalance: d1,
+            },
+        )
+    }
 }
 
 impl SleepStep<'_> {
-    #[allow(clippy::too_many_arguments)]
-    #[inline(always)]
-    fn one(
-        &self,
-        i: usize,
-        v: &mut DVec3,
-        w: &mut DVec3,
-        vp: &mut DVec3,
-        f: &mut DVec3,
-        t: &mut DVec3,
-        asleep: &mut u8,
-        quiet: &mut u32,
-    ) {
+    /// Slot `base + l` of the whole arrays is `l` of `st`.
+    fn one(&self, st: &mut SleepState, l: usize, base: usize) {
+        use crate::forces::{REBASE, WAKE};
         use std::sync::atomic::Ordering::Relaxed;
-        let woken = self.wake[i].load(Relaxed) != 0;
-        if woken {
+        let i = base + l;
+        let flags = self.wake[i].load(Relaxed);
+        if flags != 0 {
             self.wake[i].store(0, Relaxed);
-            *quiet = 0;
-            if *asleep != 0 {
-                *asleep = 0;
-                *f = -self.mass[i] * self.gravity;
-                *t = DVec3::ZERO;
+        }
+        let changed = std::mem::replace(&mut st.changed[l], 0) != 0;
+        if st.asleep[l] != 0 {
+            let f = st.force[l];
+            if changed {
+                st.reference[l] = f;
+                st.imbalance[l] = DVec3::ZERO;
+            } else if flags & REBASE != 0 {
+                st.reference[l] = f - st.imbalance[l];
+            } else {
+                st.imbalance[l] = f - st.reference[l];
+            }
+            let weight = self.mass[i] * self.gravity.length();
+            if flags & WAKE != 0
+                || st.imbalance[l].length_squared() > (self.force_change * weight).powi(2)
+            {
+                st.asleep[l] = 0;
+                st.changed[l] = 1;
+                st.quiet[l] = 0;
+                st.force[l] = -self.mass[i] * self.gravity + st.imbalance[l];
+                st.torque[l] = DVec3::ZERO;
             }
             return;
         }
-        if *asleep != 0 {
+        if flags & WAKE != 0 {
+            st.quiet[l] = 0;
             return;
         }
         let s2 = self.speed * self.speed;
         let r = self.radius[i];
-        if v.length_squared() < s2 && w.length_squared() * r * r < s2 {
-            *quiet = quiet.saturating_add(1);
-            if *quiet >= self.steps {
-                *asleep = 1;
-                *v = DVec3::ZERO;
-                *w = DVec3::ZERO;
-                *vp = DVec3::ZERO;
+        if st.vel[l].length_squared() < s2 && st.omega[l].length_squared() * r * r < s2 {
+            st.quiet[l] = st.quiet[l].saturating_add(1);
+            if st.quiet[l] >= self.steps {
+                st.asleep[l] = 1;
+                st.changed[l] = 1;
+                st.vel[l] = DVec3::ZERO;
+                st.omega[l] = DVec3::ZERO;
+                st.vel_pred[l] = DVec3::ZERO;
             }
         } else {
-            *quiet = 0;
+            st.quiet[l] = 0;
+        }
+    }
+
+    fn run_from(&self, mut st: SleepState, base: usize, parallel: bool) {
+        let n = st.len();
+        if parallel && n > 4096 {
+            let mid = n / 2;
+            let (a, b) = st.split_at(mid);
+            rayon::join(
+                || self.run_from(a, base, true),
+                || self.run_from(b, base + mid, true),
+            );
+            return;
+        }
+        for l in 0..n {
+            self.one(&mut st, l, base);
         }
     }
 
     pub fn run(&self, st: SleepState, parallel: bool) {
-        let SleepState {
-            vel,
-            omega,
-            vel_pred,
-            force,
-            torque,
-            asleep,
-            quiet,
-        } = st;
-        if parallel {
-            vel.par_iter_mut()
-                .zip(omega.par_iter_mut())
-                .zip(vel_pred.par_iter_mut())
-                .zip(force.par_iter_mut())
-                .zip(torque.par_iter_mut())
-                .zip(asleep.par_iter_mut())
-                .zip(quiet.par_iter_mut())
-                .enumerate()
-                .with_min_len(2048)
-                .for_each(|(i, ((((((v, w), vp), f), t), a), q))| {
-                    self.one(i, v, w, vp, f, t, a, q)
-                });
-        } else {
-            for (i, ((((((v, w), vp), f), t), a), q)) in vel
-                .iter_mut()
-                .zip(omega.iter_mut())
-                .zip(vel_pred.iter_mut())
-                .zip(force.iter_mut())
-                .zip(torque.iter_mut())
-                .zip(asleep.iter_mut())
-                .zip(quiet.iter_mut())
-                .enumerate()
-            {
-                self.one(i, v, w, vp, f, t, a, q);
-            }
-        }
+        self.run_from(st, 0, parallel);
     }
 }

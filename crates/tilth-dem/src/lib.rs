@@ -44,7 +44,7 @@ pub use profile::StageProfile;
 pub use size_distribution::SizeDistribution;
 pub use timestep::TimeStep;
 pub use walls::{Boundary, Plane, PlaneExtent, Wall};
-pub use world::{Checkpoint, ContactInfo, Other, Sleep, World, WorldConfig};
+pub use world::{default_force_change, Checkpoint, ContactInfo, Other, Sleep, World, WorldConfig};
 
 pub use glam::DVec3;
 /// Re-exports of the contact-law contract, so users of the engine need only this crate.

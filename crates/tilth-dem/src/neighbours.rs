@@ -850,7 +850,6 @@ mod tests {
         for (k, h) in list.history.iter_mut().enumerate() {
             h.shear = [k as f64, -2.0 * k as f64, 0.5];
             h.bonded = k % 3 == 0;
-            h.sqrt_a = k as f32;
         }
         // Shuffle the slots (as a spatial sort would) and move everyone a little.
         let mut order: Vec<u32> = (0..n as u32).collect();

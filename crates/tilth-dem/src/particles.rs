@@ -55,6 +55,17 @@ pub struct Particles {
     /// Consecutive steps the particle has been quiet (slower than the sleep speed).
     #[serde(default)]
     pub(crate) quiet: Vec<u32>,
+    /// 1 when the particle fell asleep or woke at the end of the last step, else 0: its
+    /// sleeping neighbours then take a new reference force (see `WorldConfig::sleep`).
+    #[serde(default)]
+    pub(crate) sleep_changed: Vec<u8>,
+    /// A sleeper's reference contact force (N): the force from its awake partners when it fell
+    /// asleep, moved along when the set of its awake partners changes (see `WorldConfig::sleep`).
+    #[serde(default)]
+    pub(crate) sleep_ref: Vec<DVec3>,
+    /// A sleeper's imbalance at the last step (N): its force minus its reference.
+    #[serde(default)]
+    pub(crate) sleep_imbalance: Vec<DVec3>,
 }
 
 impl Particles {
@@ -90,6 +101,9 @@ impl Particles {
         self.rolling.push(DVec3::ZERO);
         self.asleep.push(0);
         self.quiet.push(0);
+        self.sleep_changed.push(0);
+        self.sleep_ref.push(DVec3::ZERO);
+        self.sleep_imbalance.push(DVec3::ZERO);
     }
 
     /// Whether the particle in `slot` is asleep (see `WorldConfig::sleep`).
@@ -108,6 +122,15 @@ impl Particles {
         if self.asleep.len() != n || self.quiet.len() != n {
             self.asleep = vec![0; n];
             self.quiet = vec![0; n];
+        }
+        if self.sleep_changed.len() != n
+            || self.sleep_ref.len() != n
+            || self.sleep_imbalance.len() != n
+        {
+            // a state saved before the force rule: every sleeper takes its reference anew
+            self.sleep_changed = self.asleep.clone();
+            self.sleep_ref = vec![DVec3::ZERO; n];
+            self.sleep_imbalance = vec![DVec3::ZERO; n];
         }
     }
 
@@ -140,6 +163,9 @@ impl Particles {
         g(&mut self.elastic, order, &mut s.f);
         g(&mut self.asleep, order, &mut s.u8);
         g(&mut self.quiet, order, &mut s.u32);
+        g(&mut self.sleep_changed, order, &mut s.u8);
+        g(&mut self.sleep_ref, order, &mut s.v3);
+        g(&mut self.sleep_imbalance, order, &mut s.v3);
         g(&mut self.material, order, &mut s.u16);
         g(&mut self.zone, order, &mut s.u16);
         g(&mut self.id, order, &mut s.u32);

@@ -59,16 +59,29 @@ pub struct WorldConfig {
 /// Sleeping particles: a particle slower than `speed` (m/s, both |v| and |ω|R) for `steps`
 /// consecutive steps, and not listed near a moving body, falls asleep: its velocity and spin are
 /// set to zero, it is no longer integrated, and a pair of two sleepers is not evaluated (its
-/// history is kept). It wakes, with the static force −m g (at rest on its support), when a
-/// listed neighbour that is awake moves faster than `speed`, or when it is listed near a moving
-/// body. Results stay deterministic and independent of the thread count; they differ from the
-/// exact engine by what the sleepers would have done below the speed threshold.
+/// history is kept; neither moves, so its force is frozen). A sleeper wakes when
+/// - a listed neighbour that is awake moves faster than `speed`,
+/// - it is listed near a moving body, or
+/// - its contact force from its awake partners departs from its reference (taken when it or a
+///   neighbour last changed state) by more than `force_change` × its weight: a bond loaded
+///   slowly, as when a clod is torn from the bed, wakes the sleeper that anchors it.
+///
+/// Results stay deterministic and independent of the thread count; they differ from the exact
+/// engine by what the sleepers would have done below these thresholds.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Sleep {
     /// Speed below which a particle is quiet (m/s), > 0.
     pub speed: f64,
     /// Quiet steps before a particle falls asleep, ≥ 1.
     pub steps: u32,
+    /// Change of a sleeper's contact force that wakes it, in units of its weight m|g|, > 0.
+    #[serde(default = "default_force_change")]
+    pub force_change: f64,
+}
+
+/// Default [`Sleep::force_change`]: half the particle's weight.
+pub fn default_force_change() -> f64 {
+    0.5
 }
 
 fn default_geometry_overlap() -> f64 {
@@ -132,6 +145,7 @@ impl WorldConfig {
         )?;
         if let Some(sl) = self.sleep {
             positive("config.sleep.speed", sl.speed)?;
+            positive("config.sleep.force_change", sl.force_change)?;
             if sl.steps == 0 {
                 return Err(DemError::out_of_range(
                     "config.sleep.steps",
@@ -420,6 +434,21 @@ impl World {
         &mut self.particles
     }
 
+    /// Wakes the particle in `slot` if it sleeps and restarts its quiet count (see
+    /// [`WorldConfig::sleep`]): a caller that drives a particle, e.g. by setting its velocity
+    /// before every step, keeps it awake this way. Without sleep it does nothing.
+    pub fn wake(&mut self, slot: usize) {
+        let p = &mut self.particles;
+        if self.config.sleep.is_none() || slot >= p.asleep.len() {
+            return;
+        }
+        if p.asleep[slot] != 0 {
+            p.asleep[slot] = 0;
+            p.sleep_changed[slot] = 1;
+        }
+        p.quiet[slot] = 0;
+    }
+
     /// The walls, with the load each felt at the last force evaluation.
     pub fn walls(&self) -> &[Wall] {
         &self.walls
@@ -628,6 +657,7 @@ impl World {
         let step = integrate::SleepStep {
             speed: sl.speed,
             steps: sl.steps,
+            force_change: sl.force_change,
             radius: &p.radius,
             mass: &p.mass,
             gravity: self.config.gravity,
@@ -642,6 +672,9 @@ impl World {
                 torque: &mut p.torque,
                 asleep: &mut p.asleep,
                 quiet: &mut p.quiet,
+                changed: &mut p.sleep_changed,
+                reference: &mut p.sleep_ref,
+                imbalance: &mut p.sleep_imbalance,
             },
             par,
         );
@@ -680,6 +713,7 @@ impl World {
             geometry_overlap_limit: self.config.max_geometry_overlap_fraction,
             sleep: self.config.sleep.map(|sl| forces::SleepView {
                 asleep: &p.asleep,
+                changed: &p.sleep_changed,
                 wake: &self.wake,
                 speed2: sl.speed * sl.speed,
                 // the step whose end checks the energy sees every contact's energy

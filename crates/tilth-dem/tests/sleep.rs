@@ -9,6 +9,7 @@ const R: f64 = 0.004;
 const SLEEP: Sleep = Sleep {
     speed: 2e-3,
     steps: 200,
+    force_change: 0.5,
 };
 
 /// 6 × 6 × 6 soil spheres (R = 4 mm) on a jittered lattice of spacing 2.02 R, periodic in x and
@@ -136,4 +137,73 @@ fn sleeping_is_bit_identical_for_any_thread_count_and_through_a_checkpoint() {
     let mut resumed = World::restore(serde_json::from_str(&json).unwrap(), 3).unwrap();
     resumed.run(dt, steps / 2 - 137).unwrap();
     assert!(want == bits(&resumed), "resumed run differs");
+}
+
+/// Pulls the particle `id` upward at `speed` (m/s) for `steps` steps, kinematically (its
+/// velocity is set before every step, and it is kept awake), as a clod lifted by a slow tool
+/// pulls on its bonds.
+fn pull(w: &mut World, id: u32, speed: f64, steps: u64, dt: f64) {
+    for _ in 0..steps {
+        let slot = w.particles().index_of(id).unwrap();
+        w.wake(slot);
+        let p = w.particles_mut();
+        p.vel[slot] = DVec3::new(0.0, 0.0, speed);
+        p.omega[slot] = DVec3::ZERO;
+        w.run(dt, 1).unwrap();
+    }
+}
+
+/// The neighbours' mean rise (m) when the top particle nearest the middle of a settled pack is
+/// pulled up at `pull_speed` (m/s) for 2000 steps, and the pull's own rise (m).
+fn neighbours_follow(sleep: Option<Sleep>, pull_speed: f64) -> (f64, f64) {
+    let (mut w, dt) = pack(1, sleep);
+    w.run(dt, 16000).unwrap();
+    if sleep.is_some() {
+        let n = w.particles().len();
+        assert!(w.particles().asleep_count() * 10 >= 9 * n, "the pack did not fall asleep");
+    }
+    let s0 = positions(&w);
+    // positions() is by id, and ids are the slots at creation
+    let (cx, cy) = (3.0 * 2.02 * R, 3.0 * 2.02 * R);
+    let score = |k: usize| s0[k].z - 0.3 * ((s0[k].x - cx).abs() + (s0[k].y - cy).abs());
+    let top = (0..s0.len()).max_by(|&a, &b| score(a).total_cmp(&score(b))).unwrap();
+    let touching: Vec<usize> = (0..s0.len())
+        .filter(|&k| k != top && (s0[k] - s0[top]).length() < 2.1 * R)
+        .collect();
+    assert!(touching.len() >= 3, "{} particles touch the pulled one", touching.len());
+    pull(&mut w, top as u32, pull_speed, 2000, dt);
+    let s1 = positions(&w);
+    let rise = touching.iter().map(|&k| s1[k].z - s0[k].z).sum::<f64>() / touching.len() as f64;
+    (rise, s1[top].z - s0[top].z)
+}
+
+#[test]
+fn a_bond_loaded_slower_than_the_sleep_speed_wakes_the_sleeper_it_pulls() {
+    // A top particle of a pack at rest is lifted at half the sleep speed: no neighbour is ever
+    // fast, but its bonds to the particles below are loaded (to ≈ 70 of their weights before
+    // the pull stalls). In the exact engine they follow it part of the way. Held by a speed rule
+    // alone (force_change = 10⁹ weights) the sleepers do not move at all; the force rule wakes
+    // them and they follow, within what the 0.5-weight threshold lets lag.
+    let sleep = Sleep {
+        speed: 0.02,
+        ..SLEEP
+    };
+    let (exact, lifted) = neighbours_follow(None, 0.01);
+    let (sleepy, _) = neighbours_follow(Some(sleep), 0.01);
+    let (speed_only, _) = neighbours_follow(
+        Some(Sleep {
+            force_change: 1e9,
+            ..sleep
+        }),
+        0.01,
+    );
+    eprintln!(
+        "pulled {lifted:.3e} m; the neighbours rose {exact:.3e} m (exact), {sleepy:.3e} m (sleep), {speed_only:.3e} m (speed rule only)"
+    );
+    assert!(exact > 0.2 * lifted, "the exact neighbours did not follow: {exact:.3e} of {lifted:.3e} m");
+    assert!(
+        (sleepy - exact).abs() < 0.2 * exact,
+        "with sleep the neighbours rose {sleepy:.3e} m, the exact engine's {exact:.3e} m"
+    );
+    assert!(speed_only < 0.5 * exact, "the speed rule alone let them follow: {speed_only:.3e} m");
 }

@@ -140,6 +140,7 @@ pub fn world(s: &Scenario) -> Result<World, DemError> {
     config.sleep = s.performance.sleep.map(|sl| tilth_dem::Sleep {
         speed: sl.speed,
         steps: sl.steps,
+        force_change: sl.force_change,
     });
     let mut world = World::new(config, material_table(s)?)?;
     for w in bin_walls(s, &domain)? {

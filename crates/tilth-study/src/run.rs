@@ -21,7 +21,7 @@ use tilth_dem::{DVec3, DemError, Diagnosis, World};
 use crate::bed::{self, Bed, BedError};
 use crate::build;
 use crate::output::{self, FrameSet, MeshFrame, OutputError, ParticleFrame, Summary, TimeSeries};
-use crate::scenario::Scenario;
+use crate::scenario::{ResponseRule, Scenario};
 use crate::sensors::adhesion::{marked_mass, ClusterFinder, TOUCHES_STATIC, TOUCHES_TOOL};
 use crate::zones::Zones;
 
@@ -79,6 +79,30 @@ struct LoopState {
     wall_before_s: f64,
     total_steps: u64,
     save_every: u64,
+    /// Steps between sensor readings (`sensors.interval`); 0 in checkpoints written before it
+    /// existed: the save interval.
+    #[serde(default)]
+    sample_every: u64,
+    /// Index of the next reading (reading k happens after k · sample_every steps).
+    #[serde(default)]
+    next_sample: u64,
+    /// Since when (s) the tools have stopped and the loose soil has been slower than the rest
+    /// speed (see `ResponseRule::AtRest`).
+    #[serde(default)]
+    rest_since_s: Option<f64>,
+    /// The last reading of the run has been written (at the end, or once at rest).
+    #[serde(default)]
+    final_done: bool,
+}
+
+impl LoopState {
+    fn sample_every(&self) -> u64 {
+        if self.sample_every == 0 {
+            self.save_every
+        } else {
+            self.sample_every
+        }
+    }
 }
 
 #[derive(Serialize, Deserialize)]
@@ -105,6 +129,8 @@ struct Plan {
     /// Body whose torque about its rotation axis is reported (the rotor), and that axis.
     rotor: Option<(usize, DVec3)>,
     shell_distance: f64,
+    /// When the last tool motion ends (s): the tools are still from then on.
+    motion_end_s: f64,
     /// Picture times still to draw (s) and the region shown.
     pictures: Vec<f64>,
     view: ((f64, f64), (f64, f64)),
@@ -190,6 +216,11 @@ fn plan(s: &Scenario, world: &mut World) -> Result<Plan, RunError> {
         region_area,
         rotor,
         shell_distance: s.sensors.shell_distance,
+        motion_end_s: s
+            .tools
+            .iter()
+            .flat_map(|t| t.motion.iter().map(|m| m.end))
+            .fold(0.0, f64::max),
         pictures,
         view,
     })
@@ -212,6 +243,9 @@ struct Reading {
     max_overlap_ratio: f64,
     /// Particles asleep (`[performance] sleep`; 0 without).
     asleep: usize,
+    /// RMS speed of the adhered and airborne soil, m/s (0 when there is none): the soil whose
+    /// motion can still change the response (see `ResponseRule::AtRest`).
+    loose_speed: f64,
     adhered: Vec<bool>,
 }
 
@@ -237,6 +271,20 @@ fn read_sensors(world: &World, plan: &Plan, finder: &mut ClusterFinder) -> Readi
     }
     let mut adhered = Vec::new();
     finder.adhered(&flags, edges.iter().copied(), &mut adhered);
+    let mut loose = Vec::new();
+    finder.airborne(&mut loose);
+    let (mut m_loose, mut mv2) = (0.0, 0.0);
+    for i in 0..n {
+        if adhered[i] || loose[i] {
+            m_loose += p.mass[i];
+            mv2 += p.mass[i] * p.vel[i].length_squared();
+        }
+    }
+    let loose_speed = if m_loose > 0.0 {
+        (mv2 / m_loose).sqrt()
+    } else {
+        0.0
+    };
     let touching: Vec<bool> = flags.iter().map(|f| f & TOUCHES_TOOL != 0).collect();
     let mut adhered_by_zone = vec![0u64; plan.zones.boxes.len()];
     for (&z, _) in p.zone.iter().zip(&adhered).filter(|(_, &a)| a) {
@@ -317,6 +365,7 @@ fn read_sensors(world: &World, plan: &Plan, finder: &mut ClusterFinder) -> Readi
         contacts: contacts.iter().filter(|c| c.normal_force != 0.0).count(),
         max_overlap_ratio: world.max_overlap_ratio(),
         asleep: p.asleep_count(),
+        loose_speed,
         adhered,
     }
 }
@@ -344,6 +393,7 @@ fn row(world: &World, r: &Reading) -> Vec<f64> {
         r.contacts as f64,
         r.max_overlap_ratio,
         r.asleep as f64,
+        r.loose_speed,
     ]);
     v
 }
@@ -584,13 +634,23 @@ pub fn run(s: &Scenario, opts: &RunOptions, obs: &mut dyn Observer) -> Result<Su
             parts.zone[i] = p.zones.tag_of(parts.pos[i].to_array());
         }
     }
-    let save_every = ((s.time.save_interval / p.dt).round() as u64).max(1);
+    // frames at the multiple of the reading interval nearest to the save interval, so that
+    // both lie on one grid of steps
+    let sample_every = ((s.sensors.interval.unwrap_or(s.time.save_interval) / p.dt).round()
+        as u64)
+        .max(1);
+    let save_every = sample_every
+        * ((s.time.save_interval / (sample_every as f64 * p.dt)).round() as u64).max(1);
     let total_steps = (s.time.duration / p.dt).ceil() as u64;
     state = LoopState {
         next_save: 0,
         wall_before_s: 0.0,
         total_steps,
         save_every,
+        sample_every,
+        next_sample: 0,
+        rest_since_s: None,
+        final_done: false,
     };
     series = TimeSeries::create(dir.join("timeseries.csv"), &columns(&p))?;
     frames = if s.output.vtk {
@@ -609,6 +669,105 @@ pub fn run(s: &Scenario, opts: &RunOptions, obs: &mut dyn Observer) -> Result<Su
         frames.as_mut(),
         started,
     )
+}
+
+/// The frame and the pictures due at a save (`last`: the run's final save, which also draws the
+/// pictures asked for later than the run went).
+fn save_outputs(
+    world: &World,
+    r: &Reading,
+    plan: &mut Plan,
+    s: &Scenario,
+    dir: &Path,
+    frames: Option<&mut FrameSet>,
+    last: bool,
+) -> Result<(), RunError> {
+    if let Some(f) = frames {
+        frame(world, r, f)?;
+    }
+    // pictures at the save time nearest to each requested time
+    let now = world.time();
+    let half_save = 0.5 * (s.time.save_interval).max(plan.dt);
+    let mut draw = false;
+    while plan
+        .pictures
+        .first()
+        .is_some_and(|&tp| last || tp <= now + half_save)
+    {
+        plan.pictures.remove(0);
+        draw = true;
+    }
+    if draw {
+        let pics = dir.join("pictures");
+        std::fs::create_dir_all(&pics)
+            .map_err(|e| RunError::Invalid(format!("{}: {e}", pics.display())))?;
+        let f = pics.join(format!("side_t{now:.3}s.png"));
+        crate::pictures::side_view(&f, world, plan.view.0, plan.view.1)
+            .map_err(|e| RunError::Invalid(e.to_string()))?;
+        if let Some(b) = &s.output.slab {
+            slab(world, r, b, &dir.join(format!("slab_t{now:.3}s.csv")))?;
+        }
+    }
+    Ok(())
+}
+
+/// The response by the scenario's rule (`[sensors.response]`) and how it was read: the
+/// record and the (adhered, contact, shell) masses in kg. The breakdowns stay those of the last
+/// reading `r` at time `t` (s).
+fn read_response(
+    s: &Scenario,
+    state: &LoopState,
+    t: f64,
+    r: &Reading,
+    series: &Path,
+) -> Result<(output::ResponseRecord, [f64; 3]), RunError> {
+    let spec = s.sensors.response;
+    let last = [r.adhered_mass, r.contact_mass, r.shell_mass];
+    let table = output::read_time_series(series)?;
+    let col = |name: &str| {
+        table
+            .column(name)
+            .ok_or_else(|| RunError::Invalid(format!("{}: no column {name}", series.display())))
+    };
+    let (ct, cols) = (col("time_s")?, [col("adhered_mass_kg")?, col("contact_mass_kg")?, col("shell_mass_kg")?]);
+    // the readings of the final window (up to t: a resumed series holds nothing later)
+    let window: Vec<&Vec<f64>> = table
+        .rows
+        .iter()
+        .filter(|row| row[ct] >= t - spec.window - 1e-9 && row[ct] <= t + 1e-9)
+        .collect();
+    let drift = match (window.first(), window.last()) {
+        (Some(a), Some(b)) => b[cols[0]] - a[cols[0]],
+        _ => 0.0,
+    };
+    let (masses, readings) = match spec.rule {
+        ResponseRule::FinalMean if !window.is_empty() => {
+            let mean = |c: usize| window.iter().map(|row| row[c]).sum::<f64>() / window.len() as f64;
+            ([mean(cols[0]), mean(cols[1]), mean(cols[2])], window.len() as u64)
+        }
+        _ => (last, 1),
+    };
+    let at_rest = state
+        .rest_since_s
+        .is_some_and(|t0| t - t0 >= spec.rest_time - 1e-9);
+    let rule = match spec.rule {
+        ResponseRule::End => "end",
+        ResponseRule::FinalMean => "final_mean",
+        ResponseRule::AtRest => "at_rest",
+    };
+    let record = output::ResponseRecord {
+        rule: rule.into(),
+        read_at_s: t,
+        window_s: spec.window,
+        readings,
+        at_rest,
+        rest_since_s: state.rest_since_s,
+        rest_speed_m_s: spec.rest_speed,
+        rest_time_s: spec.rest_time,
+        loose_speed_m_s: r.loose_speed,
+        adhered_mass_drift_kg: drift,
+    };
+    Ok((record, masses))
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -631,64 +790,78 @@ fn run_loop(
         .map(|c| ((c / plan.dt).round() as u64).max(1))
         .unwrap_or(u64::MAX);
     let steps_at_start = world.steps();
-    let end = state.total_steps;
+    let mut end = state.total_steps;
     let mut last_reading = None;
     let mut stopped = None;
     let mut last_checkpoint = world.steps();
     world.reset_profile();
     let mut profile = output::RunProfile::default();
+    let rule = s.sensors.response;
+    let sample_every = state.sample_every();
     loop {
         // Resumed from the checkpoint written at the end (killed before the summary): the last
-        // save is in the time series already; read the sensors for the summary only.
-        let final_saved = state.next_save > 0 && (state.next_save - 1) * state.save_every >= end;
+        // reading is in the time series already; read the sensors for the summary only.
+        let final_saved = state.final_done
+            || (state.next_save > 0 && (state.next_save - 1) * state.save_every >= end);
         if final_saved && world.steps() >= end {
             last_reading = Some(read_sensors(world, &plan, &mut finder));
             break;
         }
-        // Save k happens after k · save_every steps; the last save is at the end of the run.
+        // Save k (frames) happens after k · save_every steps, reading k after k · sample_every;
+        // every save reads the sensors too, and the last of both is at the end of the run.
+        let now = world.steps();
         let save_step = (state.next_save * state.save_every).min(end);
-        if world.steps() == save_step {
+        let sample_step = (state.next_sample * sample_every).min(end);
+        if now == save_step || now == sample_step {
             let t0 = Instant::now();
             let r = read_sensors(world, &plan, &mut finder);
             let t1 = Instant::now();
             profile.sensors_s += (t1 - t0).as_secs_f64();
             series.append(&row(world, &r))?;
-            if let Some(f) = frames.as_deref_mut() {
-                frame(world, &r, f)?;
+            while state.next_sample * sample_every <= now {
+                state.next_sample += 1;
             }
-            obs.progress(&Progress {
-                time_s: world.time(),
-                end_time_s: end as f64 * plan.dt,
-                steps: world.steps(),
-                total_steps: end,
-                adhered_mass_kg: r.adhered_mass,
-                wall_s: state.wall_before_s + started.elapsed().as_secs_f64(),
-            });
-            // pictures at the save time nearest to each requested time
-            let now = world.time();
-            while plan
-                .pictures
-                .first()
-                .is_some_and(|&tp| tp <= now + 0.5 * state.save_every as f64 * plan.dt)
-            {
-                plan.pictures.remove(0);
-                let pics = dir.join("pictures");
-                std::fs::create_dir_all(&pics)
-                    .map_err(|e| RunError::Invalid(format!("{}: {e}", pics.display())))?;
-                let f = pics.join(format!("side_t{now:.3}s.png"));
-                crate::pictures::side_view(&f, world, plan.view.0, plan.view.1)
-                    .map_err(|e| RunError::Invalid(e.to_string()))?;
-                if let Some(b) = &s.output.slab {
-                    slab(world, &r, b, &dir.join(format!("slab_t{now:.3}s.csv")))?;
+            // the soil on and around the tools at rest, once they have stopped
+            let t = world.time();
+            if t >= plan.motion_end_s - 0.5 * plan.dt && r.loose_speed < rule.rest_speed {
+                state.rest_since_s.get_or_insert(t);
+            } else {
+                state.rest_since_s = None;
+            }
+            let rested = rule.rule == ResponseRule::AtRest
+                && state
+                    .rest_since_s
+                    .is_some_and(|t0| t - t0 >= rule.rest_time - 0.5 * plan.dt);
+            if rested && now < end {
+                // the response is read: the run ends here
+                end = now;
+                state.total_steps = now;
+                obs.message(&format!(
+                    "the soil on the tools has been at rest since t = {:.4} s: the response is read at t = {t:.4} s",
+                    state.rest_since_s.unwrap_or(t)
+                ));
+            }
+            if now == save_step || now >= end {
+                save_outputs(world, &r, &mut plan, s, dir, frames.as_deref_mut(), now >= end)?;
+                obs.progress(&Progress {
+                    time_s: world.time(),
+                    end_time_s: end as f64 * plan.dt,
+                    steps: world.steps(),
+                    total_steps: end,
+                    adhered_mass_kg: r.adhered_mass,
+                    wall_s: state.wall_before_s + started.elapsed().as_secs_f64(),
+                });
+                if now == save_step {
+                    state.next_save += 1;
                 }
             }
             last_reading = Some(r);
-            state.next_save += 1;
-            if world.steps() >= end {
+            if now >= end {
+                state.final_done = true;
                 profile.output_s += t1.elapsed().as_secs_f64();
                 break;
             }
-            // Checkpoints only right after a save, so that a resumed run never repeats a row.
+            // Checkpoints only right after a reading, so that a resumed run never repeats a row.
             if world.steps() - last_checkpoint >= checkpoint_every {
                 let mut st = state.clone();
                 st.wall_before_s += started.elapsed().as_secs_f64();
@@ -697,7 +870,10 @@ fn run_loop(
             }
             profile.output_s += t1.elapsed().as_secs_f64();
         }
-        let mut chunk = (state.next_save * state.save_every).min(end) - world.steps();
+        let next = (state.next_save * state.save_every)
+            .min(state.next_sample * sample_every)
+            .min(end);
+        let mut chunk = next - world.steps();
         if let Some(m) = opts.max_steps {
             let done = world.steps() - steps_at_start;
             if done >= m {
@@ -736,9 +912,11 @@ fn run_loop(
     profile.engine = *world.profile();
     summary.profile = profile;
     if let Some(r) = &last_reading {
-        summary.responses.adhered_mass_kg = r.adhered_mass;
-        summary.responses.contact_mass_kg = r.contact_mass;
-        summary.responses.shell_mass_kg = r.shell_mass;
+        let (record, masses) = read_response(s, state, world.time(), r, &dir.join("timeseries.csv"))?;
+        summary.response = record;
+        summary.responses.adhered_mass_kg = masses[0];
+        summary.responses.contact_mass_kg = masses[1];
+        summary.responses.shell_mass_kg = masses[2];
         for (name, &c) in plan.part_names.iter().zip(&r.adhered_by_part) {
             summary.responses.adhered_by_part.insert(name.clone(), c);
         }

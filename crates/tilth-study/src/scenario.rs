@@ -445,14 +445,82 @@ pub struct SensorsSpec {
     /// Shell distance d for `shell_mass`: particles whose surface is within d of the tool, m.
     #[serde(default = "default_shell")]
     pub shell_distance: f64,
+    /// Interval between sensor readings (time-series rows: adhered masses, zones, loads), s, in
+    /// (0, duration]; independent of the frames (`time.save_interval`), which always come with
+    /// a reading, at the multiple of this interval nearest to the save interval. Default: the
+    /// save interval.
+    #[serde(default)]
+    pub interval: Option<f64>,
+    /// How the run's response (`summary.json` `responses`) is read from the readings.
+    #[serde(default)]
+    pub response: ResponseSpec,
 }
 
 impl Default for SensorsSpec {
     fn default() -> Self {
         SensorsSpec {
             shell_distance: default_shell(),
+            interval: None,
+            response: ResponseSpec::default(),
         }
     }
+}
+
+/// When the adhered-soil response is read (ISSUE 14): what a balance would weigh on the tool
+/// once it is lifted and stopped and the soil on it no longer moves.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ResponseSpec {
+    /// `end` (the last reading), `final_mean` (the mean of the readings in the last `window`),
+    /// or `at_rest`: the run stops, and the response is read, once the tools have stopped and
+    /// the soil on and around them (adhered and airborne clusters) has moved slower than
+    /// `rest_speed` for `rest_time`; if that does not happen by `time.duration`, the last
+    /// reading is taken and the summary says it was not at rest. Default `end`.
+    #[serde(default)]
+    pub rule: ResponseRule,
+    /// Final window (s) of `final_mean`, and over which the drift of the adhered mass is
+    /// reported for every rule, > 0. Default 0.05 s.
+    #[serde(default = "default_response_window")]
+    pub window: f64,
+    /// RMS speed (m/s) of the adhered and airborne soil below which it counts as at rest, > 0.
+    /// Default 0.01 m/s.
+    #[serde(default = "default_rest_speed")]
+    pub rest_speed: f64,
+    /// Time (s) the soil must stay at rest before `at_rest` reads the response, ≥ 0.
+    /// Default 0.05 s.
+    #[serde(default = "default_rest_time")]
+    pub rest_time: f64,
+}
+
+impl Default for ResponseSpec {
+    fn default() -> Self {
+        ResponseSpec {
+            rule: ResponseRule::End,
+            window: default_response_window(),
+            rest_speed: default_rest_speed(),
+            rest_time: default_rest_time(),
+        }
+    }
+}
+
+/// See [`ResponseSpec::rule`].
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ResponseRule {
+    #[default]
+    End,
+    FinalMean,
+    AtRest,
+}
+
+fn default_response_window() -> f64 {
+    0.05
+}
+fn default_rest_speed() -> f64 {
+    0.01
+}
+fn default_rest_time() -> f64 {
+    0.05
 }
 
 fn default_shell() -> f64 {
@@ -529,7 +597,9 @@ pub struct PerformanceSpec {
     pub sleep: Option<SleepSpec>,
 }
 
-/// Sleeping particles: slower than `speed` for `steps` steps and not near a moving tool.
+/// Sleeping particles: slower than `speed` for `steps` steps and not near a moving tool; a
+/// sleeper wakes when a fast neighbour or a moving tool comes near or its contact force changes
+/// by `force_change` × its weight.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SleepSpec {
@@ -541,6 +611,11 @@ pub struct SleepSpec {
     /// Quiet steps before a particle sleeps, in [1, 10⁶]. Default 200 (≈ 6 ms at 5 % Δt_R).
     #[serde(default = "default_sleep_steps")]
     pub steps: u32,
+    /// Change of a sleeper's contact force, in units of its weight m|g|, that wakes it, in
+    /// (0, 1000]. Default 0.5: a bond loaded by half a particle's weight (≈ 2.5 mN for the
+    /// paper's 4 mm soil, 0.3 % of a JKR bond's pull-off force) wakes its anchor.
+    #[serde(default = "tilth_dem::default_force_change")]
+    pub force_change: f64,
 }
 
 fn default_sleep_speed() -> f64 {

@@ -406,6 +406,20 @@ pub fn scenario(s: &Scenario) -> Vec<FieldError> {
     }
 
     c.non_negative("sensors.shell_distance", s.sensors.shell_distance);
+    if let Some(iv) = s.sensors.interval {
+        c.positive("sensors.interval", iv);
+        if iv.is_finite() && s.time.duration.is_finite() && iv > s.time.duration {
+            c.push(
+                "sensors.interval",
+                iv,
+                format!("<= time.duration = {}", s.time.duration),
+            );
+        }
+    }
+    let r = &s.sensors.response;
+    c.positive("sensors.response.window", r.window);
+    c.positive("sensors.response.rest_speed", r.rest_speed);
+    c.non_negative("sensors.response.rest_time", r.rest_time);
     for (i, &tp) in s.output.pictures.iter().enumerate() {
         if !(tp >= 0.0 && tp <= s.time.duration) {
             c.push(
@@ -457,6 +471,7 @@ pub fn scenario(s: &Scenario) -> Vec<FieldError> {
     }
     if let Some(sl) = s.performance.sleep {
         c.half_open("performance.sleep.speed", sl.speed, 0.0, 0.1);
+        c.half_open("performance.sleep.force_change", sl.force_change, 0.0, 1000.0);
         if !(1..=1_000_000).contains(&sl.steps) {
             c.push("performance.sleep.steps", sl.steps, "[1, 1000000]");
         }

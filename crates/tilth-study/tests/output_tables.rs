@@ -104,6 +104,7 @@ fn standard_columns_follow_spec_section_5() {
         "contacts",
         "max_overlap_ratio",
         "asleep_particles",
+        "loose_soil_rms_speed_m_s",
     ];
     assert_eq!(c, want);
 }
@@ -337,6 +338,7 @@ fn summary_json_has_stable_keys_and_round_trips() {
             "particles",
             "profile",
             "rayleigh_dt_s",
+            "response",
             "responses",
             "seed",
             "simulated_time_s",

@@ -9,11 +9,11 @@
 //! precomputed once per material pair and only a cube root remains per contact (the engine
 //! memoises it per R*, [`crate::RadiusCache`]).
 //!
-//! Solver cost: the root a(δ) is found by Newton's method on a quartic. In a time-stepping
-//! simulation δ changes little from one step to the next, so the law warm-starts from the
-//! previous step's √a kept in [`crate::ContactHistory::sqrt_a`] ([`largest_quartic_root_from`],
-//! which proves that it still converges monotonically to the same largest root, or falls back
-//! to the safe start); a fresh contact starts from p^{1/3} + |q|^{1/4}.
+//! Solver: the root a(δ) of a quartic. The contact law reads it from the universal JKR curve
+//! ([`super::jkr_curve`]: one table for all pairs and radii, then one Newton step), which agrees
+//! with Newton's method iterated to convergence ([`largest_quartic_root`], from the safe start
+//! p^{1/3} + |q|^{1/4}, or [`largest_quartic_root_from`] from a warm start) to machine
+//! precision and needs no history. The iterated solver remains for γ = 0 and as the reference.
 //!
 //! Branches: with s = a (πγR*²/E*)^{-1/3}, δ(a) has its minimum at s³ = 0.25, and a_c
 //! (s³ ≈ 0.193) lies left of it, on the unstable branch. The law always uses the stable
@@ -24,6 +24,12 @@
 /// The JKR constants of one material pair (everything independent of R*).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Jkr {
+    /// The universal curve (shared table), or `None` for γ = 0.
+    curve: Option<&'static super::jkr_curve::JkrCurve>,
+    /// 1/c² with c = a₀/R*^{2/3} = (πγ/E*)^{1/3} (m^{−2/3}): X = δR*/a₀² = δ/(c² R*^{1/3}).
+    inv_a0_coeff2: f64,
+    /// √c (m^{1/6}): √a = S √a₀ = S √c R*^{1/3}.
+    sqrt_a0_coeff: f64,
     /// Surface energy γ (J/m²).
     pub surface_energy: f64,
     /// Effective Young's modulus E* (Pa).
@@ -51,7 +57,11 @@ impl Jkr {
             ((9.0 * PI * g / (2.0 * e_star)) * (0.75 - std::f64::consts::FRAC_1_SQRT_2)).cbrt();
         let dc_coeff = (4.0 * PI * g * ac_coeff / e_star).sqrt() - ac_coeff * ac_coeff;
         let sqrt_4pi_gamma_over_e = (4.0 * PI * g / e_star).sqrt();
+        let a0_coeff = (PI * g / e_star).cbrt();
         let mut jkr = Jkr {
+            curve: (g > 0.0).then(super::jkr_curve::JkrCurve::get),
+            inv_a0_coeff2: 1.0 / (a0_coeff * a0_coeff),
+            sqrt_a0_coeff: a0_coeff.sqrt(),
             surface_energy: g,
             e_star,
             sqrt_4pi_gamma_over_e,
@@ -138,6 +148,24 @@ impl Jkr {
         warm_newton(p, q, warm).unwrap_or_else(|| {
             newton_from(p, q, self.p_cbrt_coeff * r_cbrt + q.abs().sqrt().sqrt())
         })
+    }
+
+    /// As [`Jkr::sqrt_contact_radius`] (the same root to machine precision), read from the
+    /// universal curve given `r_cbrt` = R*^{1/3} and `inv_r_cbrt` = 1/R*^{1/3}; the hot path.
+    #[inline]
+    pub fn sqrt_contact_radius_curve(
+        &self,
+        delta: f64,
+        r_star: f64,
+        r_cbrt: f64,
+        inv_r_cbrt: f64,
+    ) -> f64 {
+        match self.curve {
+            Some(curve) => {
+                curve.root(delta * self.inv_a0_coeff2 * inv_r_cbrt) * self.sqrt_a0_coeff * r_cbrt
+            }
+            None => self.sqrt_contact_radius_with(delta, r_star, r_cbrt),
+        }
     }
 
     /// δc (m) given `r_cbrt` = R*^{1/3} (the same value as [`Jkr::critical_separation`]).

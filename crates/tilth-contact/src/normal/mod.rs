@@ -2,6 +2,7 @@
 
 pub mod hertz;
 pub mod jkr;
+pub mod jkr_curve;
 
 /// Variant of the JKR law (SPEC §3).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]

@@ -38,6 +38,32 @@ pub struct Responses {
     pub adhered_by_zone: BTreeMap<String, u64>,
 }
 
+/// How the responses were read (ISSUE 14; the scenario's `[sensors.response]`).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ResponseRecord {
+    /// `end`, `final_mean` or `at_rest`.
+    pub rule: String,
+    /// Time of the reading the responses come from, s (for `final_mean`: the window's end).
+    pub read_at_s: f64,
+    /// The final window, s (of `final_mean`, and of the drift below).
+    pub window_s: f64,
+    /// Readings the responses average over (1 unless `final_mean`).
+    pub readings: u64,
+    /// Whether the tools had stopped and the adhered and airborne soil had moved slower than
+    /// `rest_speed_m_s` for `rest_time_s` when the response was read.
+    pub at_rest: bool,
+    /// Since when (s) that soil has been at rest (after the tools stopped), if it is.
+    pub rest_since_s: Option<f64>,
+    pub rest_speed_m_s: f64,
+    pub rest_time_s: f64,
+    /// RMS speed of the adhered and airborne soil at the reading, m/s.
+    pub loose_speed_m_s: f64,
+    /// Change of the adhered (cluster) mass over the final window, kg: last reading minus the
+    /// first one in the window. A response still falling off the tool shows here.
+    pub adhered_mass_drift_kg: f64,
+}
+
 /// One run's summary.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -67,6 +93,9 @@ pub struct Summary {
     /// Why the run stopped early (the diagnosis), if it did.
     pub stopped_by: Option<String>,
     pub responses: Responses,
+    /// How and when `responses` was read, and whether the soil was at rest then.
+    #[serde(default)]
+    pub response: ResponseRecord,
     /// The run's parameters, flattened to dotted paths (see [`flatten_parameters`]).
     pub parameters: BTreeMap<String, Value>,
     /// Where the wall time of the stepping went, per stage (of this process: a resumed run

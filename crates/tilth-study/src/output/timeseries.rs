@@ -50,6 +50,7 @@ pub fn standard_columns(parts: &[&str], regions: &[&str], zones: &[&str]) -> Vec
             "contacts",
             "max_overlap_ratio",
             "asleep_particles",
+            "loose_soil_rms_speed_m_s",
         ]
         .map(String::from),
     );

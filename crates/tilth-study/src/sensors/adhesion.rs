@@ -75,6 +75,17 @@ impl ClusterFinder {
             self.root_flags[r] & (TOUCHES_TOOL | TOUCHES_STATIC) == TOUCHES_TOOL
         }));
     }
+
+    /// After [`ClusterFinder::adhered`]: marks in `airborne[i]` the particles of clusters that
+    /// touch neither the tool nor static geometry (soil in flight, clods falling off the tool).
+    pub fn airborne(&mut self, airborne: &mut Vec<bool>) {
+        let n = self.parent.len();
+        airborne.clear();
+        airborne.extend((0..n).map(|i| {
+            let r = self.find(i as u32) as usize;
+            self.root_flags[r] & (TOUCHES_TOOL | TOUCHES_STATIC) == 0
+        }));
+    }
 }
 
 /// Sum of `mass[i]` over marked particles, kg.
@@ -117,6 +128,13 @@ mod tests {
         assert_eq!(marked_mass(&mass, &adh), 12.0);
         let contact: Vec<bool> = flags.iter().map(|f| f & TOUCHES_TOOL != 0).collect();
         assert_eq!(marked_mass(&mass, &contact), 11.0);
+        // airborne: only 6, free in the air (7-8 rests on the floor, 3-4 on the floor and tool)
+        let mut air = Vec::new();
+        f.airborne(&mut air);
+        assert_eq!(
+            air,
+            vec![false, false, false, false, false, false, true, false, false]
+        );
     }
 
     #[test]

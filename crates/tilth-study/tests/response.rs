@@ -1,0 +1,117 @@
+//! The response rule (ISSUE 14): sensors read on their own interval, and the adhered soil read
+//! once it is at rest — on `tiny`, a soil block on a plate turned over and shaken until
+//! t = 0.32 s, whose adhered mass settles once the shaking stops.
+
+use std::path::{Path, PathBuf};
+
+use tilth_study::output::{read_time_series, Summary};
+use tilth_study::run::{run, Observer, Progress, RunOptions};
+use tilth_study::shipped::shipped;
+use tilth_study::Scenario;
+
+struct Quiet;
+impl Observer for Quiet {
+    fn message(&mut self, _: &str) {}
+    fn progress(&mut self, _: &Progress) {}
+}
+
+fn dir(name: &str) -> PathBuf {
+    let d = Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+/// `tiny` without frames or pictures, run on to `duration` (s), with `extra` TOML appended to
+/// its `[sensors]` table.
+fn tiny(duration: f64, sensors: &str) -> Scenario {
+    let text = shipped("tiny")
+        .unwrap()
+        .replace("duration = 0.4", &format!("duration = {duration}"));
+    let text = format!("{text}\n[sensors]\n{sensors}\n");
+    let mut s = Scenario::from_toml_str(&text, "tiny").unwrap();
+    s.output.vtk = false;
+    s.output.pictures.clear();
+    s
+}
+
+fn go(s: &Scenario, name: &str) -> (Summary, PathBuf) {
+    let d = dir(name);
+    let opts = RunOptions {
+        out_dir: d.clone(),
+        resume: false,
+        max_steps: None,
+    };
+    let summary = run(s, &opts, &mut Quiet).unwrap();
+    (summary, d)
+}
+
+#[test]
+fn at_rest_reads_the_adhered_soil_once_it_has_stopped_moving_and_ends_the_run() {
+    let rest_time = 0.03;
+    let s = tiny(
+        0.7,
+        &format!(
+            "interval = 0.005\nresponse = {{ rule = \"at_rest\", rest_speed = 0.01, rest_time = {rest_time}, window = 0.03 }}"
+        ),
+    );
+    let (sum, d) = go(&s, "response_at_rest");
+    let r = &sum.response;
+    eprintln!("{r:?}; adhered {} kg", sum.responses.adhered_mass_kg);
+    // the shaking ends at 0.32 s; the run stops once the soil has been still for 0.03 s, long
+    // before 0.7 s
+    assert!(r.at_rest, "never at rest: {r:?}");
+    assert_eq!(r.rule, "at_rest");
+    let since = r.rest_since_s.unwrap();
+    assert!(since >= 0.32 - 1e-9, "at rest from {since} s, while the plate still shook");
+    assert!((r.read_at_s - since - rest_time).abs() < 0.0051, "{r:?}");
+    assert!(sum.simulated_time_s < 0.6, "ran to {} s", sum.simulated_time_s);
+    assert!(sum.finished);
+    assert!(r.loose_speed_m_s < 0.01);
+    // readings every 5 ms, independent of the 50 ms frames; the rest speed column says why
+    let t = read_time_series(&d.join("timeseries.csv")).unwrap();
+    let (ct, cs, cm) = (
+        t.column("time_s").unwrap(),
+        t.column("loose_soil_rms_speed_m_s").unwrap(),
+        t.column("adhered_mass_kg").unwrap(),
+    );
+    // (every 5 ms up to the reading that ends the run)
+    for w in t.rows.windows(2) {
+        assert!((w[1][ct] - w[0][ct] - 0.005).abs() < 1e-4, "rows at {} and {}", w[0][ct], w[1][ct]);
+    }
+    assert!(t.rows.len() > 80, "{} rows", t.rows.len());
+    let last = t.rows.last().unwrap();
+    assert!((last[ct] - r.read_at_s).abs() < 1e-12);
+    assert_eq!(last[cm], sum.responses.adhered_mass_kg);
+    assert!(t.rows.iter().filter(|row| row[ct] >= since - 1e-9).all(|row| row[cs] < 0.01));
+    // while the plate shakes, the soil on it moves faster than that
+    assert!(t.rows.iter().any(|row| row[ct] < 0.32 && row[cs] > 0.01));
+    // at rest, the adhered mass no longer changes: the drift over the window is 0
+    assert_eq!(r.adhered_mass_drift_kg, 0.0);
+}
+
+#[test]
+fn final_mean_averages_the_readings_of_the_final_window_and_the_drift_is_their_change() {
+    let s = tiny(0.4, "interval = 0.01\nresponse = { rule = \"final_mean\", window = 0.04 }");
+    let (sum, d) = go(&s, "response_final_mean");
+    let t = read_time_series(&d.join("timeseries.csv")).unwrap();
+    let (ct, cm, cc) = (
+        t.column("time_s").unwrap(),
+        t.column("adhered_mass_kg").unwrap(),
+        t.column("contact_mass_kg").unwrap(),
+    );
+    let end = t.rows.last().unwrap()[ct];
+    assert!((end - 0.4).abs() < 1e-4);
+    let w: Vec<&Vec<f64>> = t.rows.iter().filter(|r| r[ct] >= end - 0.04 - 1e-9).collect();
+    // readings every 10 ms and the last at the end: 0.36 (0.3600x) … 0.39, 0.40 s
+    assert!(w.len() >= 5, "{} readings in the window", w.len());
+    let mean = |c: usize| w.iter().map(|r| r[c]).sum::<f64>() / w.len() as f64;
+    assert!((sum.responses.adhered_mass_kg - mean(cm)).abs() <= 1e-15);
+    assert!((sum.responses.contact_mass_kg - mean(cc)).abs() <= 1e-15);
+    assert_eq!(sum.response.readings, w.len() as u64);
+    assert_eq!(
+        sum.response.adhered_mass_drift_kg,
+        w.last().unwrap()[cm] - w[0][cm]
+    );
+    // 0.4 s is 0.08 s after the shaking: at rest for this rule too, which only reports it
+    assert_eq!(sum.response.rule, "final_mean");
+}
