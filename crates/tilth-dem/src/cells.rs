@@ -12,6 +12,10 @@ pub(crate) struct CellGrid {
     pub n: [usize; 3],
     lo: DVec3,
     inv_size: DVec3,
+    /// The grid over the whole domain ([`CellGrid::configure`]): its cells, origin and extent.
+    /// [`CellGrid::fit`] then lays the grid over the occupied part of it only.
+    full_n: [usize; 3],
+    full_lo: DVec3,
     /// CSR: particles of cell c are `items[start[c]..start[c+1]]`, in increasing index order.
     pub start: Vec<u32>,
     pub items: Vec<u32>,
@@ -62,7 +66,9 @@ impl CellGrid {
         };
         let total = n[0] * n[1] * n[2];
         self.n = n;
+        self.full_n = n;
         self.lo = domain.lo;
+        self.full_lo = domain.lo;
         self.inv_size = DVec3::new(
             n[0] as f64 / len.x,
             n[1] as f64 / len.y,
@@ -71,6 +77,57 @@ impl CellGrid {
         self.start.clear();
         self.start.resize(total + 1, 0);
         Ok(())
+    }
+
+    /// Lays the grid over the occupied part of the domain: along each non-periodic axis, the
+    /// cells of the whole-domain grid that hold a particle of `pos`, from the lowest to the
+    /// highest (the same cell size and alignment; periodic axes keep every cell). A soil bin
+    /// under a 2.5 m-tall domain then bins the bed and what flies above it, not the empty
+    /// air: fewer cells to clear and sum at every rebuild. Any `pos` is inside the fitted grid.
+    pub fn fit(&mut self, pos: &[DVec3], periodic: [bool; 3], parallel: bool) {
+        let (lo, hi) = if parallel && pos.len() >= 16_384 {
+            pos.par_iter()
+                .with_min_len(4096)
+                .fold(
+                    || (DVec3::INFINITY, DVec3::NEG_INFINITY),
+                    |(a, b), &x| (a.min(x), b.max(x)),
+                )
+                .reduce(
+                    || (DVec3::INFINITY, DVec3::NEG_INFINITY),
+                    |(a, b), (c, d)| (a.min(c), b.max(d)),
+                )
+        } else {
+            pos.iter().fold((DVec3::INFINITY, DVec3::NEG_INFINITY), |(a, b), &x| {
+                (a.min(x), b.max(x))
+            })
+        };
+        let size = DVec3::ONE / self.inv_size;
+        let mut n = self.full_n;
+        let mut origin = self.full_lo;
+        for a in 0..3 {
+            if periodic[a] || !(lo[a].is_finite() && hi[a].is_finite()) {
+                continue;
+            }
+            // whole-domain cell coordinates of the extremes, clamped as `coords` clamps
+            let cell = |x: f64| {
+                let u = (x - self.full_lo[a]) / size[a];
+                if u >= 0.0 {
+                    (u as usize).min(self.full_n[a] - 1)
+                } else {
+                    0
+                }
+            };
+            let (c0, c1) = (cell(lo[a]), cell(hi[a]));
+            origin[a] = self.full_lo[a] + c0 as f64 * size[a];
+            n[a] = c1 - c0 + 1;
+        }
+        self.n = n;
+        self.lo = origin;
+        let total = n[0] * n[1] * n[2];
+        if self.start.len() != total + 1 {
+            self.start.clear();
+            self.start.resize(total + 1, 0);
+        }
     }
 
     /// Cell coordinate of `x` along each axis, clamped into the grid.

@@ -828,6 +828,8 @@ impl World {
         let sort_due =
             self.config.sort_every > 0 && self.rebuilds % self.config.sort_every as u64 == 0;
         let sorted = sort_due && self.rebuilds > 0;
+        self.cells
+            .fit(&self.particles.pos, self.config.domain.periodic, par);
         if sorted {
             self.cells.bin_with(&self.particles.pos, par);
             self.order.clear();
@@ -1198,8 +1200,13 @@ impl World {
 
     /// Largest overlap over the contacts as a fraction of the smaller radius (0 without contacts).
     pub fn max_overlap_ratio(&self) -> f64 {
+        self.max_overlap_ratio_of(&self.contacts())
+    }
+
+    /// As [`World::max_overlap_ratio`], over `contacts` already taken from [`World::contacts`].
+    pub fn max_overlap_ratio_of(&self, contacts: &[ContactInfo]) -> f64 {
         let p = &self.particles;
-        self.contacts()
+        contacts
             .iter()
             .map(|c| {
                 let r = match c.other {

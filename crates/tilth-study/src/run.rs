@@ -363,7 +363,7 @@ fn read_sensors(world: &World, plan: &Plan, finder: &mut ClusterFinder) -> Readi
         occupancy,
         kinetic: world.energy().kinetic(),
         contacts: contacts.iter().filter(|c| c.normal_force != 0.0).count(),
-        max_overlap_ratio: world.max_overlap_ratio(),
+        max_overlap_ratio: world.max_overlap_ratio_of(&contacts),
         asleep: p.asleep_count(),
         loose_speed,
         adhered,
