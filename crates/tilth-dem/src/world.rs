@@ -602,6 +602,15 @@ impl World {
         r
     }
 
+    /// Runs `f` on the world's threads (its own rayon pool, or the caller's thread for one
+    /// thread): for a caller's parallel pass over the world's state, e.g. a sensor.
+    pub fn install<R: Send>(&self, f: impl FnOnce() -> R + Send) -> R {
+        match &self.pool {
+            Some(pool) => pool.install(f),
+            None => f(),
+        }
+    }
+
     /// Wall seconds spent per stage of the step since the world was made or
     /// [`World::reset_profile`] was called.
     pub fn profile(&self) -> &StageProfile {
@@ -1155,29 +1164,50 @@ impl World {
             geometry_overlap_limit: f64::INFINITY,
             sleep: None,
         };
-        let mut out = Vec::new();
         let mut v = Violation::default();
         let l = &self.neighbours;
         if l.offsets.len() != p.len() + 1 {
-            return out;
+            return Vec::new();
         }
-        for (idx, (i, j, img)) in l.pairs().enumerate() {
-            let mut h: ContactHistory = l.history[idx];
-            if let Some(c) = k.pair(i, j, img, &mut h, &mut v) {
-                let d = p.pos[i] - p.pos[j] - shifts[img as usize];
-                out.push(ContactInfo {
-                    slot_i: i,
-                    id_i: p.id[i],
-                    other: Other::Particle {
-                        slot: j,
-                        id: p.id[j],
-                    },
-                    force: c.force,
-                    normal_force: c.normal_force,
-                    overlap: p.radius[i] + p.radius[j] - d.length(),
-                });
+        // rows in chunks, in parallel on the world's threads, concatenated in row order
+        let rows = |r: std::ops::Range<usize>| {
+            let mut out = Vec::new();
+            let mut v = Violation::default();
+            for i in r {
+                for idx in l.offsets[i] as usize..l.offsets[i + 1] as usize {
+                    let (j, img) = (l.js[idx] as usize, l.image[idx]);
+                    let mut h: ContactHistory = l.history[idx];
+                    if let Some(c) = k.pair(i, j, img, &mut h, &mut v) {
+                        let d = p.pos[i] - p.pos[j] - shifts[img as usize];
+                        out.push(ContactInfo {
+                            slot_i: i,
+                            id_i: p.id[i],
+                            other: Other::Particle {
+                                slot: j,
+                                id: p.id[j],
+                            },
+                            force: c.force,
+                            normal_force: c.normal_force,
+                            overlap: p.radius[i] + p.radius[j] - d.length(),
+                        });
+                    }
+                }
             }
-        }
+            out
+        };
+        let n = p.len();
+        let mut out = match &self.pool {
+            Some(pool) if n >= 16_384 => pool.install(|| {
+                use rayon::prelude::*;
+                let chunk = 2048;
+                (0..n.div_ceil(chunk))
+                    .into_par_iter()
+                    .map(|c| rows(c * chunk..((c + 1) * chunk).min(n)))
+                    .collect::<Vec<_>>()
+                    .concat()
+            }),
+            _ => rows(0..n),
+        };
         let wc = &self.wall_contacts;
         for c in 0..wc.len() {
             let i = wc.particle[c] as usize;

@@ -305,7 +305,9 @@ fn read_sensors(world: &World, plan: &Plan, finder: &mut ClusterFinder) -> Readi
     let mut adhered_by_part = vec![0u64; plan.part_names.len()];
     let mut adhered_by_region = vec![0u64; plan.region_names.len()];
     let mut in_shell = vec![false; n];
-    for i in 0..n {
+    // the nearest part of each particle, in parallel on the world's threads (independent per
+    // particle; counted below in slot order)
+    let nearest_part = |i: usize| {
         let r = p.radius[i];
         // adhered particles can sit several layers away from the surface they stick to
         let reach = if adhered[i] {
@@ -330,6 +332,14 @@ fn read_sensors(world: &World, plan: &Plan, finder: &mut ClusterFinder) -> Readi
                 }
             }
         }
+        best
+    };
+    let nearest: Vec<Option<(f64, usize, usize, u32)>> = world.install(|| {
+        use rayon::prelude::*;
+        (0..n).into_par_iter().with_min_len(1024).map(nearest_part).collect()
+    });
+    for (i, best) in nearest.into_iter().enumerate() {
+        let r = p.radius[i];
         if let Some((d, b, q, tri)) = best {
             in_shell[i] = d - r <= plan.shell_distance;
             if adhered[i] {
