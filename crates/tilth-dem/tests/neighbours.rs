@@ -153,3 +153,88 @@ fn list_still_equals_brute_force_after_motion_and_sorting() {
         "sorting never reordered the particles"
     );
 }
+
+/// [`brute_force`] for a world of one material.
+fn brute_force_one(w: &mut World) -> Vec<(u32, u32)> {
+    let d = w.config().domain;
+    let gap = w.neighbour_gap(0, 0);
+    let p = w.particles();
+    let mut v = Vec::new();
+    for i in 0..p.len() {
+        for j in i + 1..p.len() {
+            let s = d.minimum_image(p.pos[j] - p.pos[i]).length() - p.radius[i] - p.radius[j];
+            if s < gap {
+                let (a, b) = (p.id[i], p.id[j]);
+                v.push((a.min(b), a.max(b)));
+            }
+        }
+    }
+    v.sort_unstable();
+    v
+}
+
+/// ISSUE 13: the cells cover only the occupied part of a tall domain (re-fitted at every
+/// rebuild). A pack at the bottom of a 1 m-tall domain and a cloud 0.3 m above it flying
+/// apart: the list equals brute force at every 25th rebuild as the occupied box grows.
+#[test]
+fn list_equals_brute_force_when_the_particles_occupy_a_small_part_of_a_tall_domain() {
+    let table = MaterialTable::new(&[SOIL], &[((0, 0), hertz(0.5, 0.5, 0.1))]).unwrap();
+    let d = Domain::new(
+        DVec3::new(-0.02, -0.02, -0.02),
+        DVec3::new(0.02, 0.02, 1.0),
+        [true, true, false],
+    )
+    .unwrap();
+    let mut c = WorldConfig::new(d);
+    c.skin = Some(0.0004);
+    c.sort_every = 3;
+    c.gravity = DVec3::ZERO;
+    let mut w = World::new(c, table).unwrap();
+    let mut rng = ChaCha8Rng::seed_from_u64(21);
+    let mut placed: Vec<DVec3> = Vec::new();
+    let r = 0.001;
+    while placed.len() < 600 {
+        let high = placed.len() >= 500;
+        let z = if high {
+            rng.gen_range(0.3..0.32)
+        } else {
+            rng.gen_range(-0.019..0.019)
+        };
+        let x = DVec3::new(rng.gen_range(-0.02..0.02), rng.gen_range(-0.019..0.019), z);
+        if placed
+            .iter()
+            .all(|&y| d.minimum_image(x - y).length() > 2.0 * r + 1e-4)
+        {
+            placed.push(x);
+            w.add_particle(x, r, 0).unwrap();
+        }
+    }
+    // the cloud flies apart, up and down (the occupied box grows), the pack stays
+    let p = w.particles_mut();
+    for k in 0..p.len() {
+        if p.pos[k].z > 0.1 {
+            p.vel[k] = DVec3::new(rng.gen_range(-1.0..1.0), 0.0, rng.gen_range(-0.5..0.5));
+        }
+    }
+    w.build_neighbours().unwrap();
+    assert_eq!(w.listed_pairs(), brute_force_one(&mut w));
+    let dt = w.time_step(0.1).unwrap().dt;
+    let mut rebuilds = w.rebuilds();
+    let mut checked = 0;
+    for _ in 0..200_000 {
+        w.step(dt).unwrap();
+        if w.rebuilds() != rebuilds {
+            rebuilds = w.rebuilds();
+            checked += 1;
+            if checked % 25 == 0 {
+                let (listed, truth) = (w.listed_pairs(), brute_force_one(&mut w));
+                assert!(!truth.is_empty());
+                assert_eq!(listed, truth, "after {checked} rebuilds");
+            }
+            if checked == 200 {
+                break;
+            }
+        }
+    }
+    assert_eq!(checked, 200, "too few rebuilds");
+}
