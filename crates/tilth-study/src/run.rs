@@ -9,7 +9,10 @@
 //! - `particles.pvd` + `frames/particles_NNNNNN.vtp` — ParaView frames;
 //! - `checkpoint.json` — full state at the last checkpoint (`--resume` continues from it);
 //!   `stopped_checkpoint.json` — the state a diagnosis stopped the run in; `summary.json` —
-//!   responses and facts.
+//!   responses, facts and provenance; `run.lock` while it runs.
+//!
+//! Before anything is written, [`crate::preflight`] checks everything the run will need (files,
+//! sizes, costs), and [`crate::rundir::claim`] takes the directory: one run per directory.
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -35,6 +38,17 @@ pub struct RunOptions {
     /// Stop after this many steps in this invocation (a checkpoint is written), for tests of
     /// interruption and for batch systems with wall-time limits.
     pub max_steps: Option<u64>,
+    /// Replace the run already in `out_dir` (its files are removed first); without it (and
+    /// without `resume`) a directory that is not empty is refused.
+    pub overwrite: bool,
+    /// Start even when the estimated run time is above [`crate::preflight::RUN_TIME_LIMIT_S`].
+    pub yes: bool,
+    /// The scenario file this run reads, if any (never removed from `out_dir`).
+    pub scenario_file: Option<PathBuf>,
+    /// The command line recorded in `summary.json` (empty: this process's arguments).
+    pub command_line: Vec<String>,
+    /// The git commit tilth was built from, when known, recorded in `summary.json`.
+    pub git_commit: Option<String>,
 }
 
 /// Progress reported to the caller at every save time.
@@ -79,14 +93,28 @@ struct LoopState {
     wall_before_s: f64,
     total_steps: u64,
     save_every: u64,
+    /// Start of the run's first invocation, seconds since the Unix epoch.
+    #[serde(default)]
+    started_unix_s: u64,
 }
 
 #[derive(Serialize, Deserialize)]
 struct CheckpointFile {
     version: u32,
     scenario_name: String,
+    /// The canonical scenario and its inputs' hashes (absent in checkpoints of older tilths).
+    #[serde(default)]
+    scenario: Option<crate::rundir::ScenarioRecord>,
     state: LoopState,
     world: Checkpoint,
+}
+
+/// What one invocation keeps for the whole run: the scenario's record (checkpoints carry it),
+/// when it started, and the claim on the run directory (its lock, released at the end).
+pub(crate) struct RunCtx {
+    record: crate::rundir::ScenarioRecord,
+    invocation_unix_s: u64,
+    _claim: crate::rundir::Claim,
 }
 
 /// Everything fixed for the run.
@@ -429,10 +457,11 @@ fn frame(world: &World, r: &Reading, frames: &mut FrameSet) -> Result<(), Output
 fn write_checkpoint(
     dir: &Path,
     s: &Scenario,
+    record: &crate::rundir::ScenarioRecord,
     world: &World,
     state: &LoopState,
 ) -> Result<(), RunError> {
-    write_checkpoint_as(dir, "checkpoint.json", s, world, state)
+    write_checkpoint_as(dir, "checkpoint.json", s, record, world, state)
 }
 
 /// A checkpoint under another name (`stopped_checkpoint.json`: the state a diagnosis stopped
@@ -441,12 +470,14 @@ fn write_checkpoint_as(
     dir: &Path,
     name: &str,
     s: &Scenario,
+    record: &crate::rundir::ScenarioRecord,
     world: &World,
     state: &LoopState,
 ) -> Result<(), RunError> {
     let file = CheckpointFile {
         version: 1,
         scenario_name: s.name.clone(),
+        scenario: Some(record.clone()),
         state: state.clone(),
         world: world.checkpoint(),
     };
@@ -506,12 +537,23 @@ fn fresh_world(s: &Scenario, dir: &Path, obs: &mut dyn Observer) -> Result<World
 /// Run a scenario into `opts.out_dir`; returns the summary (also written as `summary.json`).
 pub fn run(s: &Scenario, opts: &RunOptions, obs: &mut dyn Observer) -> Result<Summary, RunError> {
     let dir = &opts.out_dir;
-    std::fs::create_dir_all(dir).map_err(|e| {
-        RunError::Invalid(format!(
-            "cannot create output directory {}: {e}",
-            dir.display()
-        ))
-    })?;
+    // Everything the run needs is checked before anything is written.
+    let record = crate::preflight::before_run(s, opts, obs)?;
+    let claim = crate::rundir::claim(
+        dir,
+        crate::preflight::dir_mode(opts)?,
+        opts.scenario_file.as_deref(),
+        "tilth run",
+    )
+    .map_err(RunError::Invalid)?;
+    for m in &claim.messages {
+        obs.message(m);
+    }
+    let ctx = RunCtx {
+        record,
+        invocation_unix_s: crate::rundir::now_unix_s(),
+        _claim: claim,
+    };
     let mut started = Instant::now();
     let (mut world, mut state, mut series, mut frames);
     if opts.resume {
@@ -531,6 +573,7 @@ pub fn run(s: &Scenario, opts: &RunOptions, obs: &mut dyn Observer) -> Result<Su
                 file.scenario_name, s.name
             )));
         }
+        crate::preflight::check_resume(file.scenario.as_ref(), &ctx.record, &path, obs)?;
         world = World::restore(file.world, s.threads)?;
         add_tools(s, &mut world)?;
         state = file.state;
@@ -548,6 +591,7 @@ pub fn run(s: &Scenario, opts: &RunOptions, obs: &mut dyn Observer) -> Result<Su
         return run_loop(
             s,
             opts,
+            &ctx,
             obs,
             &mut world,
             &mut state,
@@ -591,6 +635,7 @@ pub fn run(s: &Scenario, opts: &RunOptions, obs: &mut dyn Observer) -> Result<Su
         wall_before_s: 0.0,
         total_steps,
         save_every,
+        started_unix_s: ctx.invocation_unix_s,
     };
     series = TimeSeries::create(dir.join("timeseries.csv"), &columns(&p))?;
     frames = if s.output.vtk {
@@ -601,6 +646,7 @@ pub fn run(s: &Scenario, opts: &RunOptions, obs: &mut dyn Observer) -> Result<Su
     run_loop(
         s,
         opts,
+        &ctx,
         obs,
         &mut world,
         &mut state,
@@ -615,6 +661,7 @@ pub fn run(s: &Scenario, opts: &RunOptions, obs: &mut dyn Observer) -> Result<Su
 fn run_loop(
     s: &Scenario,
     opts: &RunOptions,
+    ctx: &RunCtx,
     obs: &mut dyn Observer,
     world: &mut World,
     state: &mut LoopState,
@@ -692,7 +739,7 @@ fn run_loop(
             if world.steps() - last_checkpoint >= checkpoint_every {
                 let mut st = state.clone();
                 st.wall_before_s += started.elapsed().as_secs_f64();
-                write_checkpoint(dir, s, world, &st)?;
+                write_checkpoint(dir, s, &ctx.record, world, &st)?;
                 last_checkpoint = world.steps();
             }
             profile.output_s += t1.elapsed().as_secs_f64();
@@ -715,9 +762,9 @@ fn run_loop(
     let mut st = state.clone();
     st.wall_before_s = wall;
     if stopped.is_none() {
-        write_checkpoint(dir, s, world, &st)?;
+        write_checkpoint(dir, s, &ctx.record, world, &st)?;
     } else {
-        write_checkpoint_as(dir, "stopped_checkpoint.json", s, world, &st)?;
+        write_checkpoint_as(dir, "stopped_checkpoint.json", s, &ctx.record, world, &st)?;
     }
     let mut summary = Summary::new();
     summary.seed = s.seed;
@@ -732,7 +779,14 @@ fn run_loop(
         output::particle_steps_per_s(summary.particles, summary.steps, wall);
     summary.finished = finished;
     summary.stopped_by = stopped.as_ref().map(|d| d.to_string());
-    summary.parameters = output::flatten_parameters(s)?;
+    summary.parameters = crate::preflight::summary_parameters(s)?;
+    summary.provenance = crate::preflight::provenance(
+        s,
+        opts,
+        &ctx.record,
+        state.started_unix_s,
+        ctx.invocation_unix_s,
+    );
     profile.engine = *world.profile();
     summary.profile = profile;
     if let Some(r) = &last_reading {

@@ -74,8 +74,8 @@ pub struct Scenario {
     /// Explicitly placed particles (drop, collision, incline tests), in addition to or instead of a bed.
     #[serde(default)]
     pub particles: Vec<ParticleSpec>,
-    /// A CSV file of more particles, read when the scenario is loaded (path as written, from the
-    /// working directory, like `bed.file`). A header row names the columns, in any order:
+    /// A CSV file of more particles, read when the scenario is loaded (a relative path is taken
+    /// from the scenario file's folder, as are `bed.file` and STL tools' `file`). A header row names the columns, in any order:
     /// `x,y,z,radius,material` (m, m, m, m, material name) are required, `vx,vy,vz` (m/s) and
     /// `wx,wy,wz` (rad/s) optional (0 when absent). Each row is checked as a `[[particles]]`
     /// entry; errors name the file's line.
@@ -568,11 +568,39 @@ fn default_geometry_overlap() -> f64 {
 
 impl Scenario {
     /// Parse and validate. `origin` names the source in messages (a path or `built-in NAME`).
+    /// Relative file paths are taken from the working directory.
     pub fn from_toml_str(text: &str, origin: &str) -> Result<Scenario, ScenarioError> {
+        Self::from_toml_str_in(text, origin, None)
+    }
+
+    /// Read, parse and validate a scenario file; its relative file paths (`particles_file`,
+    /// `bed.file`, STL tools' `file`) are taken from its folder.
+    pub fn from_file(path: &std::path::Path) -> Result<Scenario, ScenarioError> {
+        let text = std::fs::read_to_string(path).map_err(|e| ScenarioError::Parse {
+            origin: path.display().to_string(),
+            message: format!("cannot be read: {e}"),
+        })?;
+        let folder = match path.parent() {
+            Some(p) if !p.as_os_str().is_empty() => p,
+            _ => std::path::Path::new("."),
+        };
+        Self::from_toml_str_in(&text, &path.display().to_string(), Some(folder))
+    }
+
+    /// [`Scenario::from_toml_str`] with relative file paths taken from the folder `base` (they
+    /// are made absolute in the scenario).
+    pub fn from_toml_str_in(
+        text: &str,
+        origin: &str,
+        base: Option<&std::path::Path>,
+    ) -> Result<Scenario, ScenarioError> {
         let mut scenario: Scenario = toml::from_str(text).map_err(|e| ScenarioError::Parse {
             origin: origin.to_string(),
             message: e.to_string(),
         })?;
+        if let Some(base) = base {
+            crate::rundir::resolve_relative_paths(&mut scenario, base);
+        }
         if let Some(file) = &scenario.particles_file {
             scenario.file_particles =
                 read_particles_csv(std::path::Path::new(file)).map_err(|(value, allowed)| {
@@ -633,6 +661,18 @@ pub fn read_particles_csv(path: &std::path::Path) -> Result<Vec<ParticleSpec>, (
     const KNOWN: [&str; 11] = [
         "x", "y", "z", "vx", "vy", "vz", "wx", "wy", "wz", "radius", "material",
     ];
+    if let Some((i, dup)) = header
+        .iter()
+        .enumerate()
+        .find(|(i, h)| header[..*i].contains(h))
+    {
+        return Err((
+            format!("{name}: header column {} `{dup}`", i + 1),
+            "each column once (it is also column ".to_string()
+                + &(header.iter().position(|h| h == dup).unwrap_or(0) + 1).to_string()
+                + ")",
+        ));
+    }
     if let Some(bad) = header.iter().find(|h| !KNOWN.contains(&h.as_str())) {
         return Err((
             format!("{name}: column `{bad}`"),

@@ -209,6 +209,9 @@ fn scenario_case(
         out_dir: dir.clone(),
         resume: false,
         max_steps: Some(steps),
+        // a bench case runs a window of its scenario, whatever the whole would cost
+        yes: true,
+        ..Default::default()
     };
     let result = run::run(&s, &opts, &mut Quiet);
     let _ = std::fs::remove_dir_all(&dir);

@@ -26,8 +26,8 @@ enum GeometryCommand {
 
 #[derive(clap::Args)]
 struct ExportArgs {
-    /// Output STL file (with --split: the stem of one file per part, `<stem>_<part>.stl`).
-    #[arg(long, default_value = "tiller.stl")]
+    /// STL file to write (with --split: the stem of one file per part, `<stem>_<part>.stl`).
+    #[arg(long, value_name = "FILE", default_value = "tiller.stl")]
     out: PathBuf,
     /// Time (s) of the SPEC §6 motion at which to pose the tool (rotor turns at 150 rpm
     /// for 0–2.2 s; the whole tool moves down, forward, up).
@@ -84,6 +84,7 @@ fn export(a: ExportArgs) -> anyhow::Result<()> {
     if let Some(h) = a.max_edge {
         params.max_edge = h;
     }
+    crate::geometry_guard::check(&params, &a.out)?;
     let tiller = RotaryTiller::build(&params).map_err(|e| input(e.to_string()))?;
     let (rotor, frame) = paper_motion();
     let posed = tiller.posed(&rotor, &frame, a.time);

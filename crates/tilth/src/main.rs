@@ -9,6 +9,7 @@ mod doe_cli;
 mod doe_plots;
 mod error;
 mod geometry_cli;
+mod geometry_guard;
 mod run_cli;
 mod scenario_cli;
 

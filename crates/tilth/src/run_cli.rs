@@ -1,4 +1,5 @@
-//! `tilth run [SCENARIO] [--out DIR] [--resume]` and `tilth bed make SCENARIO --out FILE`.
+//! `tilth run [SCENARIO] [--out DIR] [--resume | --overwrite] [--yes]` and
+//! `tilth bed make SCENARIO --out FILE`.
 
 use std::io::IsTerminal;
 use std::path::PathBuf;
@@ -19,12 +20,20 @@ pub struct RunArgs {
     /// Scenario file (TOML), or the name of a shipped scenario (`tilth scenario list`).
     /// Default: the built-in default scenario.
     scenario: Option<String>,
-    /// Output directory. Default: `out/NAME`.
-    #[arg(long)]
+    /// Run directory to write (one run per directory; a directory that already holds files is
+    /// refused unless --resume or --overwrite). Default: `out/NAME`.
+    #[arg(long, value_name = "DIR")]
     out: Option<PathBuf>,
-    /// Continue an interrupted run from its last checkpoint in the output directory.
-    #[arg(long)]
+    /// Continue an interrupted run from its last checkpoint in the run directory (refused when
+    /// the scenario differs from the one the checkpoint was made with).
+    #[arg(long, conflicts_with = "overwrite")]
     resume: bool,
+    /// Replace the run in the run directory: its files are removed first.
+    #[arg(long)]
+    overwrite: bool,
+    /// Start even when the run is estimated to take more than a day.
+    #[arg(long)]
+    yes: bool,
     /// Stop after this many steps (a checkpoint is written; continue with --resume).
     #[arg(long)]
     max_steps: Option<u64>,
@@ -48,8 +57,8 @@ enum BedCommand {
     Make {
         /// Scenario file or shipped scenario name.
         scenario: String,
-        /// Output file.
-        #[arg(long, default_value = "bed.json")]
+        /// Bed file to write (JSON; not a directory).
+        #[arg(long, value_name = "FILE", default_value = "bed.json")]
         out: PathBuf,
         /// Sliding friction between particles while settling (packing law, no rolling
         /// friction), ≥ 0. Default: the packing's looseness (sliding, then rolling friction) is
@@ -124,11 +133,18 @@ pub fn run_cmd(args: RunArgs) -> anyhow::Result<()> {
     let out = args
         .out
         .unwrap_or_else(|| PathBuf::from("out").join(&scenario.name));
+    let path = std::path::Path::new(&name);
     let opts = RunOptions {
         out_dir: out.clone(),
         resume: args.resume,
         max_steps: args.max_steps,
+        overwrite: args.overwrite,
+        yes: args.yes,
+        scenario_file: path.is_file().then(|| path.to_path_buf()),
+        command_line: std::env::args().collect(),
+        git_commit: option_env!("TILTH_GIT_COMMIT").map(str::to_string),
     };
+    tilth_study::bed::progress::enable(true);
     let bar = std::io::stderr().is_terminal().then(|| {
         let b = ProgressBar::new(1);
         b.set_style(
@@ -199,6 +215,19 @@ pub fn bed_cmd(args: BedArgs) -> anyhow::Result<()> {
             settle_friction,
         } => {
             let s = load_scenario(&scenario)?;
+            // everything the bed needs, before minutes of work: the scenario, the sizes, the file
+            let report = tilth_study::preflight::check(&s);
+            for w in &report.warnings {
+                eprintln!("warning: {w}");
+            }
+            if let Some(t) = report.error_text(&scenario) {
+                return Err(input(t));
+            }
+            if let Some(e) = &report.estimate {
+                eprintln!("{}", e.text());
+            }
+            tilth_study::rundir::check_writable_file(&out).map_err(input)?;
+            tilth_study::bed::progress::enable(true);
             let friction = match settle_friction {
                 Some(mu) if !(mu.is_finite() && mu >= 0.0) => {
                     return Err(input(format!("--settle-friction = {mu}: allowed >= 0")));

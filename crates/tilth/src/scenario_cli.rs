@@ -19,10 +19,12 @@ enum ScenarioCommand {
         /// Name of a shipped scenario (see `tilth scenario list`).
         name: String,
     },
-    /// Parse and validate a scenario file; prints every problem, exit code 2 if any.
+    /// Check a scenario as a run would before it starts: fields, files (STL, particle CSV,
+    /// bed file), overlapping particles, tools outside the domain, sizes and costs; prints
+    /// every problem and the estimate, exit code 2 if anything would stop the run.
     Check {
-        /// Path of a scenario TOML file.
-        file: std::path::PathBuf,
+        /// Scenario file (TOML), or the name of a shipped scenario.
+        scenario: String,
     },
 }
 
@@ -44,18 +46,29 @@ pub fn run(args: ScenarioArgs) -> anyhow::Result<()> {
             print!("{text}");
             Ok(())
         }
-        ScenarioCommand::Check { file } => {
-            let s = load(&file)?;
-            println!("{}: valid scenario {:?}", file.display(), s.name);
+        ScenarioCommand::Check { scenario } => {
+            let s = crate::run_cli::load_scenario(&scenario)?;
+            let report = tilth_study::preflight::check(&s);
+            for w in &report.warnings {
+                eprintln!("warning: {w}");
+            }
+            if let Some(t) = report.error_text(&scenario) {
+                return Err(crate::error::input(t));
+            }
+            if let Some(e) = &report.estimate {
+                println!("{}", e.text());
+                if let Some(t) = report.time_limit_text() {
+                    eprintln!("warning: {t}");
+                }
+            }
+            println!("{scenario}: valid scenario {:?}", s.name);
             Ok(())
         }
     }
 }
 
-/// Read and validate a scenario file; every failure is an input error (exit code 2).
+/// Read and validate a scenario file (relative file paths in it are taken from its folder);
+/// every failure is an input error (exit code 2).
 pub fn load(file: &std::path::Path) -> anyhow::Result<Scenario> {
-    let text = std::fs::read_to_string(file)
-        .map_err(|e| crate::error::input(format!("cannot read {}: {e}", file.display())))?;
-    Scenario::from_toml_str(&text, &file.display().to_string())
-        .map_err(|e| crate::error::input(e.to_string()))
+    Scenario::from_file(file).map_err(|e| crate::error::input(e.to_string()))
 }

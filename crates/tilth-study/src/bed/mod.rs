@@ -65,6 +65,7 @@ use tilth_dem::{DVec3, DemError, Diagnosis, Particles, SizeDistribution, World};
 
 pub mod consolidation;
 pub mod lid;
+pub mod progress;
 
 pub use lid::Compaction;
 
@@ -795,6 +796,7 @@ fn settle_with(scenario: &Scenario, packing: Packing) -> Result<Bed, BedError> {
     if spec.consolidate {
         let (t, n) = (pack.world.time(), pack.world.steps());
         let (positions, _) = in_id_order(pack.world.particles());
+        progress::say(|| "consolidating under the scenario's contact law …".into());
         let c = consolidation::consolidate(scenario, &positions, &pack.radii, None)?;
         warnings.extend(c.warnings);
         let mut bed = trim(c.world, scenario, packing, warnings)?;
@@ -824,6 +826,16 @@ fn settled_pack(
 ) -> Result<(SettledPack, Vec<String>), BedError> {
     let mut world = packing_world(scenario, packing)?;
     let radii = fill(&mut world, scenario, fill_mass, packing_radius)?;
+    progress::say(|| {
+        format!(
+            "settling {} particles in {} × {} m (sliding friction {}, rolling friction {}) …",
+            radii.len(),
+            scenario.bin.size[0],
+            scenario.bin.size[1],
+            packing.friction,
+            packing.rolling
+        )
+    });
     let dt = world.time_step(PACKING_STEP_FRACTION)?.dt;
     let warnings = settle_to_rest(&mut world, scenario, dt, 0.5)?
         .into_iter()

@@ -73,6 +73,10 @@ pub struct Summary {
     /// profiles only what it ran).
     #[serde(default)]
     pub profile: RunProfile,
+    /// Where the run came from: version, commit, command line, start time, host, the hash of
+    /// the scenario and of each input file (`tilth_study::rundir::Provenance`).
+    #[serde(default)]
+    pub provenance: crate::rundir::Provenance,
 }
 
 /// Wall seconds per stage of a run: the engine's stages and the study's own.
