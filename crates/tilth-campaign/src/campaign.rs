@@ -390,7 +390,7 @@ impl Campaign {
     }
 
     /// Parse the base scenario and check that every factor path and the seed path exist there.
-    fn check_base(cfg: &CampaignConfig, text: &str, path: &Path) -> Result<toml::Value> {
+    pub(crate) fn check_base(cfg: &CampaignConfig, text: &str, path: &Path) -> Result<toml::Value> {
         let base: toml::Value = toml::from_str(text).map_err(|e| CampaignError::Parse {
             path: path.to_path_buf(),
             message: e.to_string().trim_end().to_string(),

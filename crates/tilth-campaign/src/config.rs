@@ -289,9 +289,11 @@ pub struct ExecutorSpec {
     /// directory, `{threads}` the threads per run, and `{resume}` becomes `--resume` when the run
     /// directory holds `checkpoint.json` of an earlier attempt that did not finish (a word that
     /// is exactly `{resume}` is dropped otherwise; a command without `{resume}` always starts
-    /// runs afresh). Default
+    /// runs afresh), and `{overwrite}` becomes `--overwrite` when the run starts afresh (dropped
+    /// when it resumes: `tilth run` refuses a run directory that holds an earlier attempt's
+    /// files unless told to replace them). Default
     /// `["{exe}", "run", "{dir}/scenario.toml", "--out", "{dir}", "--threads", "{threads}",
-    /// "{resume}"]`.
+    /// "{resume}", "{overwrite}"]`.
     #[serde(default = "default_command")]
     pub command: Vec<String>,
     /// local: runs at a time (1..=1024).
@@ -332,6 +334,7 @@ pub fn default_command() -> Vec<String> {
         "--threads",
         "{threads}",
         "{resume}",
+        "{overwrite}",
     ]
     .map(String::from)
     .to_vec()

@@ -61,6 +61,9 @@ pub trait Executor {
 /// Substitute `{exe}`, `{dir}`, `{threads}` and `{resume}` in a command template. An argument
 /// that is exactly `{resume}` becomes `--resume` when `resume` is set and is dropped otherwise;
 /// inside a longer argument (a shell command line) `{resume}` becomes `--resume` or nothing.
+/// `{overwrite}` is the other way round: `--overwrite` when the attempt starts afresh (`tilth
+/// run` then replaces what an earlier attempt left in the run directory), nothing when it
+/// resumes.
 pub fn expand_command(
     template: &[String],
     exe: &Path,
@@ -69,14 +72,17 @@ pub fn expand_command(
     resume: bool,
 ) -> Vec<String> {
     let flag = if resume { "--resume" } else { "" };
+    let fresh = if resume { "" } else { "--overwrite" };
     template
         .iter()
         .filter(|a| resume || a.as_str() != "{resume}")
+        .filter(|a| !resume || a.as_str() != "{overwrite}")
         .map(|a| {
             a.replace("{exe}", &exe.to_string_lossy())
                 .replace("{dir}", &dir.to_string_lossy())
                 .replace("{threads}", &threads.to_string())
                 .replace("{resume}", flag)
+                .replace("{overwrite}", fresh)
         })
         .collect()
 }
@@ -467,7 +473,9 @@ mod tests {
             "--threads",
             "4",
         ];
-        assert_eq!(argv, fresh);
+        // A fresh attempt replaces what an earlier one left (`{overwrite}`).
+        assert_eq!(argv[..7], fresh);
+        assert_eq!(argv[7..], ["--overwrite"]);
         // Resuming adds `--resume` where `{resume}` stands (the real `tilth run` flag).
         let argv = expand_command(
             &crate::config::default_command(),

@@ -6,6 +6,7 @@
 //! candidate solutions of ŷ = measured target → verification runs → the chosen set (smallest
 //! relative error) → `report.md`, `report.html`, `result.json`.
 //!
+//! - [`check`]: the check of a campaign before any run (every run's scenario, the response);
 //! - [`config`]: the campaign file, validated (errors name the field, value and allowed range);
 //! - [`campaign`]: the driver; the campaign directory is the state ([`Campaign::advance`]);
 //! - [`executor`]: local child processes, Slurm job arrays, in-process closures;
@@ -23,6 +24,7 @@
 //! summary that says `finished: false` counts as failed.
 
 pub mod campaign;
+pub mod check;
 pub mod config;
 pub mod error;
 pub mod executor;

@@ -98,6 +98,13 @@ pub fn claim(
             dir.display()
         ));
     }
+    if mode == DirMode::Resume && !dir.join("checkpoint.json").is_file() {
+        return Err(format!(
+            "--resume: {} holds no checkpoint.json to continue from (a run writes it at \
+             time.checkpoint_interval and at its end); start the run without --resume",
+            dir.display()
+        ));
+    }
     std::fs::create_dir_all(dir).map_err(|e| {
         format!(
             "cannot create the run directory {}: {e}; choose another --out",

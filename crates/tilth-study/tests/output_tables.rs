@@ -336,6 +336,7 @@ fn summary_json_has_stable_keys_and_round_trips() {
             "particle_steps_per_s",
             "particles",
             "profile",
+            "provenance",
             "rayleigh_dt_s",
             "responses",
             "seed",

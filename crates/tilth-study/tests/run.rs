@@ -51,8 +51,11 @@ fn outputs(d: &Path) -> Vec<(String, Vec<u8>)> {
                         o.remove("wall_time_s");
                         o.remove("particle_steps_per_s");
                         o.remove("profile");
+                        // when and how each invocation was started
+                        o.remove("provenance");
                         if let Some(st) = o.get_mut("state").and_then(|s| s.as_object_mut()) {
                             st.remove("wall_before_s");
+                            st.remove("started_unix_s");
                         }
                     }
                     bytes = serde_json::to_vec(&v).unwrap();
@@ -87,6 +90,7 @@ fn interrupted_and_resumed_run_equals_uninterrupted() {
         out_dir: b.clone(),
         resume: false,
         max_steps: Some(333),
+        ..Default::default()
     };
     let partial = run(&s, &opts, &mut Quiet).unwrap();
     assert!(!partial.finished);
@@ -95,12 +99,14 @@ fn interrupted_and_resumed_run_equals_uninterrupted() {
         out_dir: b.clone(),
         resume: true,
         max_steps: Some(250),
+        ..Default::default()
     };
     assert!(!run(&s, &opts, &mut Quiet).unwrap().finished);
     let opts = RunOptions {
         out_dir: b.clone(),
         resume: true,
         max_steps: None,
+        ..Default::default()
     };
     let sb = run(&s, &opts, &mut Quiet).unwrap();
     assert!(sb.finished);
@@ -130,6 +136,7 @@ fn resume_refuses_a_missing_or_foreign_checkpoint() {
             out_dir: d.clone(),
             resume: true,
             max_steps: None,
+            ..Default::default()
         },
         &mut Quiet,
     )
@@ -155,6 +162,7 @@ fn resume_from_the_final_checkpoint_writes_the_summary_without_a_second_last_row
         out_dir: a.clone(),
         resume: true,
         max_steps: None,
+        ..Default::default()
     };
     let again = run(&s, &opts, &mut Quiet).unwrap();
     assert!(again.finished);

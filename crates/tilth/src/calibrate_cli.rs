@@ -266,6 +266,8 @@ fn report_outcome(c: &Campaign, o: Outcome, json: bool) -> anyhow::Result<()> {
 /// `tilth calibrate run` (and `tilth calibrate CAMPAIGN`).
 fn run_cmd(campaign: &Path, a: &RunOpts) -> anyhow::Result<()> {
     let json = check_format(&a.format)?;
+    // every run's scenario, the response and the target, before anything is written or run
+    crate::calibrate_check::preflight(campaign)?;
     let c = open_or_create(campaign, a.dir.as_ref())?;
     let _lock = c.lock("tilth calibrate run").map_err(map)?;
     let opts = AdvanceOptions {
@@ -298,6 +300,7 @@ pub fn run(args: CalibrateArgs) -> anyhow::Result<()> {
         CalibrateCommand::Run(a) => run_cmd(&a.campaign, &a.opts),
         CalibrateCommand::Plan(a) => {
             let cfg = tilth_campaign::CampaignConfig::load(&a.campaign).map_err(map)?;
+            crate::calibrate_check::preflight(&a.campaign)?;
             if let Some(v) = a.speed {
                 if !(v.is_finite() && v > 0.0) {
                     return Err(crate::error::input(format!(

@@ -341,6 +341,7 @@ fn load_fit(f: &FitArgs) -> anyhow::Result<Loaded> {
     };
     let table = DataTable::from_path(&f.data)
         .map_err(|e| crate::error::input(format!("{}: {e}", f.data.display())))?;
+    crate::doe_check::check(&table, &f.response, &f.factors, units, &ranges)?;
     let req = FitRequest {
         response: f.response.clone(),
         factors: f.factors.clone(),

@@ -4,7 +4,9 @@
 //! range), 3 a simulation stopped by a diagnosis, 1 anything else.
 
 mod bench_cli;
+mod calibrate_check;
 mod calibrate_cli;
+mod doe_check;
 mod doe_cli;
 mod doe_plots;
 mod error;
