@@ -4,11 +4,14 @@
 //! range), 3 a simulation stopped by a diagnosis, 1 anything else.
 
 mod bench_cli;
+mod calibrate_check;
 mod calibrate_cli;
+mod doe_check;
 mod doe_cli;
 mod doe_plots;
 mod error;
 mod geometry_cli;
+mod geometry_guard;
 mod run_cli;
 mod scenario_cli;
 
