@@ -38,8 +38,7 @@ fn go(s: &Scenario, name: &str) -> (Summary, PathBuf) {
     let d = dir(name);
     let opts = RunOptions {
         out_dir: d.clone(),
-        resume: false,
-        max_steps: None,
+        ..Default::default()
     };
     let summary = run(s, &opts, &mut Quiet).unwrap();
     (summary, d)
