@@ -542,7 +542,10 @@ fn the_universal_curve_gives_the_iterated_solvers_root_to_1e12() {
         let d = -dc + (dc + 2e-4) * (1.0 - (2.0 * s - 1.0).abs());
         let f = l.compute(&at_rest(d), &mut h).unwrap().normal_force;
         let want = jkr.force(jkr.contact_radius(d, R_STAR), R_STAR);
-        assert!((f - want).abs() <= 1e-12 * PI * GAMMA * R_STAR, "δ = {d}: {f} vs {want}");
+        assert!(
+            (f - want).abs() <= 1e-12 * PI * GAMMA * R_STAR,
+            "δ = {d}: {f} vs {want}"
+        );
     }
     println!("universal JKR curve: worst √a error {worst_x:.2e}, worst force error {worst_f:.2e}");
 }

@@ -58,7 +58,6 @@ fn torques_are_r_cross_f_and_angular_momentum_is_conserved() {
             let mut h = ContactHistory {
                 shear: v3(&mut rng, 1e-6).to_array(),
                 bonded: true,
-                ..Default::default()
             };
             let Some(f) = law.compute(&c, &mut h) else {
                 continue;

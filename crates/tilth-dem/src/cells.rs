@@ -97,9 +97,10 @@ impl CellGrid {
                     |(a, b), (c, d)| (a.min(c), b.max(d)),
                 )
         } else {
-            pos.iter().fold((DVec3::INFINITY, DVec3::NEG_INFINITY), |(a, b), &x| {
-                (a.min(x), b.max(x))
-            })
+            pos.iter()
+                .fold((DVec3::INFINITY, DVec3::NEG_INFINITY), |(a, b), &x| {
+                    (a.min(x), b.max(x))
+                })
         };
         let size = DVec3::ONE / self.inv_size;
         let mut n = self.full_n;

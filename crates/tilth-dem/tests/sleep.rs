@@ -160,17 +160,26 @@ fn neighbours_follow(sleep: Option<Sleep>, pull_speed: f64) -> (f64, f64) {
     w.run(dt, 16000).unwrap();
     if sleep.is_some() {
         let n = w.particles().len();
-        assert!(w.particles().asleep_count() * 10 >= 9 * n, "the pack did not fall asleep");
+        assert!(
+            w.particles().asleep_count() * 10 >= 9 * n,
+            "the pack did not fall asleep"
+        );
     }
     let s0 = positions(&w);
     // positions() is by id, and ids are the slots at creation
     let (cx, cy) = (3.0 * 2.02 * R, 3.0 * 2.02 * R);
     let score = |k: usize| s0[k].z - 0.3 * ((s0[k].x - cx).abs() + (s0[k].y - cy).abs());
-    let top = (0..s0.len()).max_by(|&a, &b| score(a).total_cmp(&score(b))).unwrap();
+    let top = (0..s0.len())
+        .max_by(|&a, &b| score(a).total_cmp(&score(b)))
+        .unwrap();
     let touching: Vec<usize> = (0..s0.len())
         .filter(|&k| k != top && (s0[k] - s0[top]).length() < 2.1 * R)
         .collect();
-    assert!(touching.len() >= 3, "{} particles touch the pulled one", touching.len());
+    assert!(
+        touching.len() >= 3,
+        "{} particles touch the pulled one",
+        touching.len()
+    );
     pull(&mut w, top as u32, pull_speed, 2000, dt);
     let s1 = positions(&w);
     let rise = touching.iter().map(|&k| s1[k].z - s0[k].z).sum::<f64>() / touching.len() as f64;
@@ -200,10 +209,16 @@ fn a_bond_loaded_slower_than_the_sleep_speed_wakes_the_sleeper_it_pulls() {
     eprintln!(
         "pulled {lifted:.3e} m; the neighbours rose {exact:.3e} m (exact), {sleepy:.3e} m (sleep), {speed_only:.3e} m (speed rule only)"
     );
-    assert!(exact > 0.2 * lifted, "the exact neighbours did not follow: {exact:.3e} of {lifted:.3e} m");
+    assert!(
+        exact > 0.2 * lifted,
+        "the exact neighbours did not follow: {exact:.3e} of {lifted:.3e} m"
+    );
     assert!(
         (sleepy - exact).abs() < 0.2 * exact,
         "with sleep the neighbours rose {sleepy:.3e} m, the exact engine's {exact:.3e} m"
     );
-    assert!(speed_only < 0.5 * exact, "the speed rule alone let them follow: {speed_only:.3e} m");
+    assert!(
+        speed_only < 0.5 * exact,
+        "the speed rule alone let them follow: {speed_only:.3e} m"
+    );
 }

@@ -364,7 +364,11 @@ fn read_sensors(world: &World, plan: &Plan, finder: &mut ClusterFinder) -> Readi
     };
     let nearest: Vec<Option<(f64, usize, usize, u32)>> = world.install(|| {
         use rayon::prelude::*;
-        (0..n).into_par_iter().with_min_len(1024).map(nearest_part).collect()
+        (0..n)
+            .into_par_iter()
+            .with_min_len(1024)
+            .map(nearest_part)
+            .collect()
     });
     for (i, best) in nearest.into_iter().enumerate() {
         let r = p.radius[i];
@@ -690,9 +694,8 @@ pub fn run(s: &Scenario, opts: &RunOptions, obs: &mut dyn Observer) -> Result<Su
     }
     // frames at the multiple of the reading interval nearest to the save interval, so that
     // both lie on one grid of steps
-    let sample_every = ((s.sensors.interval.unwrap_or(s.time.save_interval) / p.dt).round()
-        as u64)
-        .max(1);
+    let sample_every =
+        ((s.sensors.interval.unwrap_or(s.time.save_interval) / p.dt).round() as u64).max(1);
     let save_every = sample_every
         * ((s.time.save_interval / (sample_every as f64 * p.dt)).round() as u64).max(1);
     let total_steps = (s.time.duration / p.dt).ceil() as u64;
@@ -785,7 +788,14 @@ fn read_response(
             .column(name)
             .ok_or_else(|| RunError::Invalid(format!("{}: no column {name}", series.display())))
     };
-    let (ct, cols) = (col("time_s")?, [col("adhered_mass_kg")?, col("contact_mass_kg")?, col("shell_mass_kg")?]);
+    let (ct, cols) = (
+        col("time_s")?,
+        [
+            col("adhered_mass_kg")?,
+            col("contact_mass_kg")?,
+            col("shell_mass_kg")?,
+        ],
+    );
     // the readings of the final window (up to t: a resumed series holds nothing later)
     let window: Vec<&Vec<f64>> = table
         .rows
@@ -798,8 +808,12 @@ fn read_response(
     };
     let (masses, readings) = match spec.rule {
         ResponseRule::FinalMean if !window.is_empty() => {
-            let mean = |c: usize| window.iter().map(|row| row[c]).sum::<f64>() / window.len() as f64;
-            ([mean(cols[0]), mean(cols[1]), mean(cols[2])], window.len() as u64)
+            let mean =
+                |c: usize| window.iter().map(|row| row[c]).sum::<f64>() / window.len() as f64;
+            (
+                [mean(cols[0]), mean(cols[1]), mean(cols[2])],
+                window.len() as u64,
+            )
         }
         _ => (last, 1),
     };
@@ -899,7 +913,15 @@ fn run_loop(
                 ));
             }
             if now == save_step || now >= end {
-                save_outputs(world, &r, &mut plan, s, dir, frames.as_deref_mut(), now >= end)?;
+                save_outputs(
+                    world,
+                    &r,
+                    &mut plan,
+                    s,
+                    dir,
+                    frames.as_deref_mut(),
+                    now >= end,
+                )?;
                 obs.progress(&Progress {
                     time_s: world.time(),
                     end_time_s: end as f64 * plan.dt,
@@ -976,7 +998,8 @@ fn run_loop(
     profile.engine = *world.profile();
     summary.profile = profile;
     if let Some(r) = &last_reading {
-        let (record, masses) = read_response(s, state, world.time(), r, &dir.join("timeseries.csv"))?;
+        let (record, masses) =
+            read_response(s, state, world.time(), r, &dir.join("timeseries.csv"))?;
         summary.response = record;
         summary.responses.adhered_mass_kg = masses[0];
         summary.responses.contact_mass_kg = masses[1];

@@ -471,7 +471,12 @@ pub fn scenario(s: &Scenario) -> Vec<FieldError> {
     }
     if let Some(sl) = s.performance.sleep {
         c.half_open("performance.sleep.speed", sl.speed, 0.0, 0.1);
-        c.half_open("performance.sleep.force_change", sl.force_change, 0.0, 1000.0);
+        c.half_open(
+            "performance.sleep.force_change",
+            sl.force_change,
+            0.0,
+            1000.0,
+        );
         if !(1..=1_000_000).contains(&sl.steps) {
             c.push("performance.sleep.steps", sl.steps, "[1, 1000000]");
         }

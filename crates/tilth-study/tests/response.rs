@@ -61,9 +61,16 @@ fn at_rest_reads_the_adhered_soil_once_it_has_stopped_moving_and_ends_the_run() 
     assert!(r.at_rest, "never at rest: {r:?}");
     assert_eq!(r.rule, "at_rest");
     let since = r.rest_since_s.unwrap();
-    assert!(since >= 0.32 - 1e-9, "at rest from {since} s, while the plate still shook");
+    assert!(
+        since >= 0.32 - 1e-9,
+        "at rest from {since} s, while the plate still shook"
+    );
     assert!((r.read_at_s - since - rest_time).abs() < 0.0051, "{r:?}");
-    assert!(sum.simulated_time_s < 0.6, "ran to {} s", sum.simulated_time_s);
+    assert!(
+        sum.simulated_time_s < 0.6,
+        "ran to {} s",
+        sum.simulated_time_s
+    );
     assert!(sum.finished);
     assert!(r.loose_speed_m_s < 0.01);
     // readings every 5 ms, independent of the 50 ms frames; the rest speed column says why
@@ -75,13 +82,22 @@ fn at_rest_reads_the_adhered_soil_once_it_has_stopped_moving_and_ends_the_run() 
     );
     // (every 5 ms up to the reading that ends the run)
     for w in t.rows.windows(2) {
-        assert!((w[1][ct] - w[0][ct] - 0.005).abs() < 1e-4, "rows at {} and {}", w[0][ct], w[1][ct]);
+        assert!(
+            (w[1][ct] - w[0][ct] - 0.005).abs() < 1e-4,
+            "rows at {} and {}",
+            w[0][ct],
+            w[1][ct]
+        );
     }
     assert!(t.rows.len() > 80, "{} rows", t.rows.len());
     let last = t.rows.last().unwrap();
     assert!((last[ct] - r.read_at_s).abs() < 1e-12);
     assert_eq!(last[cm], sum.responses.adhered_mass_kg);
-    assert!(t.rows.iter().filter(|row| row[ct] >= since - 1e-9).all(|row| row[cs] < 0.01));
+    assert!(t
+        .rows
+        .iter()
+        .filter(|row| row[ct] >= since - 1e-9)
+        .all(|row| row[cs] < 0.01));
     // while the plate shakes, the soil on it moves faster than that
     assert!(t.rows.iter().any(|row| row[ct] < 0.32 && row[cs] > 0.01));
     // at rest, the adhered mass no longer changes: the drift over the window is 0
@@ -90,7 +106,10 @@ fn at_rest_reads_the_adhered_soil_once_it_has_stopped_moving_and_ends_the_run() 
 
 #[test]
 fn final_mean_averages_the_readings_of_the_final_window_and_the_drift_is_their_change() {
-    let s = tiny(0.4, "interval = 0.01\nresponse = { rule = \"final_mean\", window = 0.04 }");
+    let s = tiny(
+        0.4,
+        "interval = 0.01\nresponse = { rule = \"final_mean\", window = 0.04 }",
+    );
     let (sum, d) = go(&s, "response_final_mean");
     let t = read_time_series(&d.join("timeseries.csv")).unwrap();
     let (ct, cm, cc) = (
@@ -100,7 +119,11 @@ fn final_mean_averages_the_readings_of_the_final_window_and_the_drift_is_their_c
     );
     let end = t.rows.last().unwrap()[ct];
     assert!((end - 0.4).abs() < 1e-4);
-    let w: Vec<&Vec<f64>> = t.rows.iter().filter(|r| r[ct] >= end - 0.04 - 1e-9).collect();
+    let w: Vec<&Vec<f64>> = t
+        .rows
+        .iter()
+        .filter(|r| r[ct] >= end - 0.04 - 1e-9)
+        .collect();
     // readings every 10 ms and the last at the end: 0.36 (0.3600x) … 0.39, 0.40 s
     assert!(w.len() >= 5, "{} readings in the window", w.len());
     let mean = |c: usize| w.iter().map(|r| r[c]).sum::<f64>() / w.len() as f64;

@@ -78,7 +78,7 @@ impl JkrCurve {
     pub fn root(&self, x: f64) -> f64 {
         let u = (x - X_FOLD).max(0.0).sqrt();
         let t = u * INV_H;
-        if !(t < N as f64) {
+        if t.is_nan() || t >= N as f64 {
             // far out (or NaN): the iterated solver
             return super::jkr::largest_quartic_root(2.0, x);
         }

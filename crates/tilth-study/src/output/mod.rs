@@ -20,7 +20,8 @@ pub use frames::FrameSet;
 pub use pvd::{Collection, PvdEntry};
 pub use slab::{write_slab, SlabBox, SLAB_HEADER};
 pub use summary::{
-    flatten_parameters, particle_steps_per_s, ResponseRecord, Responses, RunProfile, Summary, TILTH_VERSION,
+    flatten_parameters, particle_steps_per_s, ResponseRecord, Responses, RunProfile, Summary,
+    TILTH_VERSION,
 };
 pub use timeseries::{read_time_series, standard_columns, Table, TimeSeries};
 pub use vtk::{write_mesh_vtp, write_particles_vtp, MeshFrame, ParticleFrame};
