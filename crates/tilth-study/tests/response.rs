@@ -137,3 +137,35 @@ fn final_mean_averages_the_readings_of_the_final_window_and_the_drift_is_their_c
     // 0.4 s is 0.08 s after the shaking: at rest for this rule too, which only reports it
     assert_eq!(sum.response.rule, "final_mean");
 }
+
+#[test]
+fn an_at_rest_run_interrupted_while_the_soil_settles_resumes_to_the_same_reading() {
+    let s = tiny(
+        0.7,
+        "interval = 0.005\nresponse = { rule = \"at_rest\", rest_speed = 0.01, rest_time = 0.03 }",
+    );
+    let (whole, dw) = go(&s, "response_whole");
+    // stop after the rest began (≈ 0.40 s of 0.43 s, 2.9e-5 s steps), then resume
+    let d = dir("response_split");
+    let first = RunOptions {
+        out_dir: d.clone(),
+        max_steps: Some((whole.steps as f64 * 0.97) as u64),
+        ..Default::default()
+    };
+    let part = run(&s, &first, &mut Quiet).unwrap();
+    assert!(!part.finished);
+    let rest = RunOptions {
+        out_dir: d.clone(),
+        resume: true,
+        ..Default::default()
+    };
+    let resumed = run(&s, &rest, &mut Quiet).unwrap();
+    assert!(resumed.finished);
+    assert_eq!(resumed.steps, whole.steps);
+    assert_eq!(resumed.response, whole.response);
+    assert_eq!(resumed.responses, whole.responses);
+    assert_eq!(
+        std::fs::read(d.join("timeseries.csv")).unwrap(),
+        std::fs::read(dw.join("timeseries.csv")).unwrap()
+    );
+}
