@@ -38,10 +38,16 @@ pub const SCREENING_FILE: &str = "screening.json";
 pub const RSM_FILE: &str = "rsm.json";
 /// The result.
 pub const RESULT_FILE: &str = "result.json";
+/// The noise stage's analysis.
+pub const NOISE_FILE: &str = "noise.json";
 /// Directory of the shared soil bed (and its log) inside the campaign directory.
 pub const BED_DIR: &str = "bed";
 /// The shared soil bed, in [`BED_DIR`].
 pub const BED_FILE: &str = "bed.json";
+/// Stage number of the noise stage (seeds `seeds.runs + 100000 + i − 1`).
+pub const NOISE_STAGE: usize = 100;
+/// Stage number of a twin target's runs.
+pub const TARGET_STAGE: usize = 101;
 
 /// One run of a stage.
 #[derive(Debug, Clone, PartialEq)]
@@ -56,15 +62,18 @@ pub struct RunSpec {
     pub values: Vec<f64>,
     /// Scenario seed of the run (when the campaign sets seeds).
     pub seed: Option<i64>,
+    /// (design point, replicate), 1-based, for a run of a replicated stage (None for a stage
+    /// of one replicate, whose scenarios say `run i of n` as they always did).
+    pub replicate: Option<(usize, usize)>,
 }
 
 /// The runs of one stage.
 #[derive(Debug, Clone, PartialEq)]
 pub struct StagePlan {
-    /// `screening`, `rsm`, `verify`, `refine1-rsm`, `refine1-verify`, …
+    /// `noise`, `target`, `screening`, `rsm`, `verify`, `refine1-rsm`, `refine1-verify`, …
     pub name: String,
-    /// Position in the campaign (0 screening, 1 rsm, 2 verify, 3 refine1-rsm, …); run seeds are
-    /// `seeds.runs + 1000·number + index − 1`.
+    /// Position in the campaign (0 screening, 1 rsm, 2 verify, 3 refine1-rsm, …; 100 the noise
+    /// stage, 101 the twin target's runs); run seeds are `seeds.runs + 1000·number + index − 1`.
     pub number: usize,
     /// Runs in standard order.
     pub runs: Vec<RunSpec>,
@@ -477,10 +486,14 @@ impl Campaign {
     /// preceded by comments that say what it is.
     pub fn scenario_text(&self, stage: &str, run: &RunSpec, n_runs: usize) -> Result<String> {
         let mut doc = self.base.clone();
+        let place = match run.replicate {
+            None => format!("{} of {n_runs}", run.index),
+            Some((point, rep)) => format!("design point {point}, replicate {rep}"),
+        };
         let mut head = format!(
-            "# tilth calibrate: campaign `{}`, run `{}` (stage {stage}, {} of {n_runs}).\n\
+            "# tilth calibrate: campaign `{}`, run `{}` (stage {stage}, {place}).\n\
              # The base scenario with these values set; written by the campaign, do not edit.\n",
-            self.cfg.name, run.name, run.index
+            self.cfg.name, run.name
         );
         for (f, &v) in self.cfg.factors.iter().zip(&run.values) {
             patch::set_number(&mut doc, &f.path, v)?;
@@ -508,9 +521,18 @@ impl Campaign {
     }
 
     /// A stage plan from a design over `factors` (a subset of the campaign's, by name); the
-    /// other campaign factors are held at their middle level.
-    fn plan_from_design(&self, name: &str, number: usize, design: &Design) -> StagePlan {
+    /// other campaign factors are held at their middle level. `replicates`: None for a stage
+    /// of one replicate; Some(r) for `design` replicated r times in blocks
+    /// ([`Design::replicated`]), its runs labelled with their design point and replicate.
+    fn plan_from_design(
+        &self,
+        name: &str,
+        number: usize,
+        design: &Design,
+        replicates: Option<usize>,
+    ) -> StagePlan {
         let k = design.factors.len();
+        let points = design.n_runs() / replicates.unwrap_or(1).max(1);
         let runs = (0..design.n_runs())
             .map(|i| {
                 let values = self
@@ -530,6 +552,7 @@ impl Campaign {
                     coded: design.row(i)[..k].to_vec(),
                     values,
                     seed: self.seed(number, i + 1),
+                    replicate: replicates.map(|_| (i % points + 1, i / points + 1)),
                 }
             })
             .collect();
@@ -540,11 +563,73 @@ impl Campaign {
         }
     }
 
-    /// The screening design and its stage plan.
+    /// The screening design and its stage plan as far as the campaign file says: with
+    /// `screening.replicates`, or — when the noise stage chooses the replicates — the first
+    /// replicate (whose runs are the first ones of every later choice).
     pub fn screening_plan(&self) -> Result<(Design, StagePlan)> {
-        let d = stats::screening_design(&self.cfg.doe_factors(), self.cfg.screening.runs)?;
-        let p = self.plan_from_design("screening", 0, &d);
+        self.screening_plan_with(self.cfg.screening.replicates)
+    }
+
+    /// Whether the screening's runs are labelled as replicates (their number may exceed 1).
+    fn screening_replicated(&self) -> bool {
+        self.cfg.screening.replicates > 1 || self.cfg.noise.detectable_effect.is_some()
+    }
+
+    /// The screening design replicated `r` times and its stage plan.
+    pub fn screening_plan_with(&self, r: usize) -> Result<(Design, StagePlan)> {
+        let d = stats::screening_design(&self.cfg.doe_factors(), self.cfg.screening.runs)?
+            .replicated(r);
+        let label = self.screening_replicated().then_some(r);
+        let p = self.plan_from_design("screening", 0, &d, label);
         Ok((d, p))
+    }
+
+    /// The noise stage: `noise.replicates` runs at the centre point (None without one).
+    pub fn noise_plan(&self) -> Option<StagePlan> {
+        let n = self.cfg.noise.replicates;
+        (n > 0).then(|| self.point_plan("noise", NOISE_STAGE, None, n))
+    }
+
+    /// The twin target's runs at the known parameters (None for other targets).
+    pub fn target_plan(&self) -> Option<StagePlan> {
+        let values = self.cfg.target.twin_values(&self.cfg.factors)?;
+        let n = match &self.cfg.target {
+            crate::target::TargetSpec::Twin { replicates, .. } => *replicates,
+            _ => 0,
+        };
+        Some(self.point_plan("target", TARGET_STAGE, Some(values), n))
+    }
+
+    /// `n` runs of stage `name` at one point: `values` (every campaign factor), or the centre.
+    fn point_plan(
+        &self,
+        name: &str,
+        number: usize,
+        values: Option<Vec<f64>>,
+        n: usize,
+    ) -> StagePlan {
+        let factors = &self.cfg.factors;
+        let values =
+            values.unwrap_or_else(|| factors.iter().map(|f| 0.5 * (f.low + f.high)).collect());
+        let coded: Vec<f64> = factors
+            .iter()
+            .zip(&values)
+            .map(|(f, v)| (v - 0.5 * (f.low + f.high)) / (0.5 * (f.high - f.low)))
+            .collect();
+        StagePlan {
+            name: name.into(),
+            number,
+            runs: (1..=n)
+                .map(|i| RunSpec {
+                    name: format!("{name}-{i:03}"),
+                    index: i,
+                    coded: coded.clone(),
+                    values: values.clone(),
+                    seed: self.seed(number, i),
+                    replicate: None,
+                })
+                .collect(),
+        }
     }
 
     /// Write the scenarios of a stage's runs (those not yet written).
@@ -789,13 +874,42 @@ impl Campaign {
         if let Some(o) = self.ensure_shared_bed(ctx)? {
             return Ok(Err(o));
         }
-        // Stage 1: screening.
-        let (design, plan) = self.screening_plan()?;
+        // The noise stage: replicates at the centre point, σ, the screening's replicates.
+        let noise = match self.noise_plan() {
+            Some(plan) => {
+                let y = match self.complete(&plan, ctx)? {
+                    Ok(y) => y,
+                    Err(o) => return Ok(Err(o)),
+                };
+                let n = crate::noise::analyse(&self.cfg, self.run_results(&plan, &y))?;
+                if ctx.write {
+                    self.write_json(NOISE_FILE, &n)?;
+                }
+                Some(n)
+            }
+            None => None,
+        };
+        // The target: given, or the mean of the twin runs at the known parameters.
+        let target = match self.target_plan() {
+            Some(plan) => {
+                let y = match self.complete(&plan, ctx)? {
+                    Ok(y) => y,
+                    Err(o) => return Ok(Err(o)),
+                };
+                self.resolve_target(self.run_results(&plan, &y))?
+            }
+            None => self.resolve_target(Vec::new())?,
+        };
+        // Stage 1: screening, each run replicated as the noise stage chose.
+        let r = noise
+            .as_ref()
+            .map_or(self.cfg.screening.replicates, |n| n.replicates);
+        let (design, plan) = self.screening_plan_with(r)?;
         let y = match self.complete(&plan, ctx)? {
             Ok(y) => y,
             Err(o) => return Ok(Err(o)),
         };
-        let screening = self.analyse_screening(&design, &plan, y, ctx.write)?;
+        let screening = self.analyse_screening(&design, &plan, y, r, ctx.write)?;
         // Stage 2…: response-surface rounds with their verifications.
         let mut rounds: Vec<SurfaceRound> = Vec::new();
         let mut ranges: Vec<Factor> = screening
@@ -806,14 +920,15 @@ impl Campaign {
             })
             .collect();
         let mut unreachable: Option<String> = None;
+        let t = target.mean;
         for round in 0..=self.cfg.refinement_rounds {
-            match self.surface_round(round, &ranges, ctx)? {
+            match self.surface_round(round, &ranges, &target, noise.as_ref(), ctx)? {
                 Ok(r) => rounds.push(r),
                 Err(o) => return Ok(Err(o)),
             }
             let r = rounds.last().expect("pushed");
             let (lo, hi) = r.reachable.unwrap_or((f64::NAN, f64::NAN));
-            let outside = self.cfg.target < lo || self.cfg.target > hi;
+            let outside = t < lo || t > hi;
             if r.candidates.is_empty() || outside {
                 let unit = &self.cfg.response_unit;
                 let nearest = match r.candidates.first() {
@@ -831,7 +946,7 @@ impl Campaign {
                     "The target {} {unit} lies outside the range [{lo:.6}, {hi:.6}] that the fitted model reaches over \
                      the factor ranges; {nearest}. Next step: widen the ranges of the factors (or check the target \
                      and the response key) and run a new campaign.",
-                    self.cfg.target
+                    crate::report::num(t)
                 ));
                 break;
             }
@@ -841,7 +956,7 @@ impl Campaign {
             }
             ranges = refine_ranges(&ranges, &best.1.actual, &self.cfg.doe_factors());
         }
-        let result = self.conclude(screening, rounds, unreachable);
+        let result = self.conclude(screening, rounds, unreachable, noise, target);
         if ctx.write {
             self.write_json(RESULT_FILE, &result)?;
             crate::report::write_report(self, &result)?;
@@ -849,11 +964,97 @@ impl Campaign {
         Ok(Ok(result))
     }
 
+    /// The target with its uncertainty, from the campaign file and (for a twin target) the
+    /// runs at the known parameters.
+    fn resolve_target(&self, runs: Vec<RunResult>) -> Result<TargetResult> {
+        use crate::target::TargetSpec;
+        let conf = self.cfg.verification.confidence;
+        let ctx = "the target's interval";
+        let from_values =
+            |kind: &str, values: Vec<f64>, runs: Vec<RunResult>| -> Result<TargetResult> {
+                let interval = if values.len() >= 2 {
+                    Some(
+                        tilth_doe::replicate::mean_interval(&values, conf)
+                            .map_err(CampaignError::doe(ctx))?,
+                    )
+                } else {
+                    None
+                };
+                let mean = tilth_doe::replicate::mean(&values);
+                if !mean.is_finite() || mean == 0.0 {
+                    return Err(CampaignError::invalid(
+                        "target",
+                        mean,
+                        "a non-zero mean (the relative error divides by it): the twin runs gave 0",
+                    ));
+                }
+                Ok(TargetResult {
+                    kind: kind.into(),
+                    mean,
+                    std_dev: (values.len() >= 2).then(|| tilth_doe::replicate::std_dev(&values)),
+                    n: Some(values.len()),
+                    values,
+                    interval,
+                    parameters: Vec::new(),
+                    runs,
+                })
+            };
+        Ok(match &self.cfg.target {
+            TargetSpec::Value(x) => TargetResult {
+                kind: "value".into(),
+                mean: *x,
+                values: vec![*x],
+                std_dev: None,
+                n: None,
+                interval: None,
+                parameters: Vec::new(),
+                runs: Vec::new(),
+            },
+            TargetSpec::Measured { mean, sd, n } => TargetResult {
+                kind: "measured".into(),
+                mean: *mean,
+                values: Vec::new(),
+                std_dev: Some(*sd),
+                n: Some(*n),
+                interval: Some(
+                    tilth_doe::replicate::mean_interval_with(*mean, *n, *sd, n - 1, conf)
+                        .map_err(CampaignError::doe(ctx))?,
+                ),
+                parameters: Vec::new(),
+                runs: Vec::new(),
+            },
+            TargetSpec::Replicates(v) => from_values("replicates", v.clone(), Vec::new())?,
+            TargetSpec::Twin { .. } => {
+                let values: Vec<f64> = runs.iter().map(|r| r.response).collect();
+                let known = self
+                    .cfg
+                    .target
+                    .twin_values(&self.cfg.factors)
+                    .expect("a twin target");
+                let mut t = from_values("twin", values, runs)?;
+                t.parameters = self
+                    .cfg
+                    .factors
+                    .iter()
+                    .zip(known)
+                    .map(|(f, value)| Parameter {
+                        name: f.name.clone(),
+                        path: f.path.clone(),
+                        value,
+                        unit: f.unit.clone(),
+                    })
+                    .collect();
+                t
+            }
+        })
+    }
+
     fn analyse_screening(
         &self,
         design: &Design,
         plan: &StagePlan,
         y: Vec<f64>,
+        replicates: usize,
         write: bool,
     ) -> Result<ScreeningResult> {
         let s = &self.cfg.screening;
@@ -918,13 +1119,14 @@ impl Campaign {
         Ok(ScreeningResult {
             design: design.kind.clone(),
             alpha: s.alpha,
-            runs: run_results(plan, &y),
+            runs: self.run_results(plan, &y),
             terms: term_results(&a),
             intercept: a.intercept,
             stats: fit_stats(&m, &a),
             anova: anova_lines(&a),
             t_limit: stats::t_critical(s.alpha, m.df_residual),
             significant,
+            replicates,
             surface_factors,
             note,
         })
@@ -935,6 +1137,8 @@ impl Campaign {
         &self,
         round: usize,
         ranges: &[Factor],
+        target: &TargetResult,
+        noise: Option<&NoiseResult>,
         ctx: &mut Ctx<'_>,
     ) -> Result<Step<SurfaceRound>> {
         let prefix = if round == 0 {
@@ -943,8 +1147,14 @@ impl Campaign {
             format!("refine{round}-")
         };
         let spec = &self.cfg.response_surface;
-        let design = stats::surface_design(ranges, spec)?;
-        let plan = self.plan_from_design(&format!("{prefix}rsm"), 1 + 2 * round, &design);
+        let t = target.mean;
+        let design = stats::surface_design(ranges, spec)?.replicated(spec.replicates);
+        let plan = self.plan_from_design(
+            &format!("{prefix}rsm"),
+            1 + 2 * round,
+            &design,
+            (spec.replicates > 1).then_some(spec.replicates),
+        );
         let y = match self.complete(&plan, ctx)? {
             Ok(y) => y,
             Err(o) => return Ok(Err(o)),
@@ -989,7 +1199,7 @@ impl Campaign {
                 })
                 .collect(),
             held,
-            runs: run_results(&plan, &y),
+            runs: self.run_results(&plan, &y),
             intercept: a.intercept,
             terms: term_results(&a),
             stats: fit_stats(&m, &a),
@@ -1002,6 +1212,9 @@ impl Campaign {
             equation_actual: String::new(),
             actual_coefficients: Vec::new(),
             reachable: None,
+            solutions_found: 0,
+            candidate_spacing: None,
+            twin: None,
             candidates: Vec::new(),
         };
         if let Some(ac) = &a.actual_coefficients {
@@ -1018,19 +1231,21 @@ impl Campaign {
                 ac[1..].iter().map(|c| (c.name.as_str(), c.coefficient)),
             );
         }
+        let vspec = &self.cfg.verification;
         let solved = match stats::solve_target(
             &m,
-            self.cfg.target,
+            t,
             self.cfg.candidates,
             self.cfg.seeds.optimize,
+            vspec.replicates,
+            vspec.confidence,
         ) {
             Ok(o) => o,
             Err(e) => match stats::unreachable_range(&e) {
                 // Out of reach: verify the reachable point nearest the target instead, so the
                 // campaign still ends with a simulated set and its error (and says why).
                 Some(r) => {
-                    let mut o =
-                        stats::nearest_to_target(&m, self.cfg.target, r, self.cfg.seeds.optimize)?;
+                    let mut o = stats::nearest_to_target(&m, t, r, self.cfg.seeds.optimize)?;
                     o.reachable_min = r.0;
                     o.reachable_max = r.1;
                     o
@@ -1039,31 +1254,36 @@ impl Campaign {
             },
         };
         out.reachable = Some((solved.reachable_min, solved.reachable_max));
-        // Verification runs: the solutions, the held factors at their middle level.
+        out.solutions_found = solved.found;
+        out.candidate_spacing = solved.min_spacing;
+        // Verification runs: the solutions (the held factors at their middle level), each
+        // replicated `verification.replicates` times in blocks.
+        let nc = solved.solutions.len();
+        let rv = vspec.replicates;
         let vplan = StagePlan {
             name: format!("{prefix}verify"),
             number: 2 + 2 * round,
-            runs: solved
-                .solutions
-                .iter()
-                .enumerate()
-                .map(|(i, s)| {
+            runs: (0..nc * rv)
+                .map(|idx| {
+                    let (i, j) = (idx % nc, idx / nc);
+                    let s = &solved.solutions[i];
                     let actual = s.actual.clone().unwrap_or_default();
                     let values = self
                         .cfg
                         .factors
                         .iter()
                         .map(|f| match ranges.iter().position(|r| r.name == f.name) {
-                            Some(j) => actual[j],
+                            Some(jf) => actual[jf],
                             None => 0.5 * (f.low + f.high),
                         })
                         .collect();
                     RunSpec {
-                        name: format!("{prefix}verify-{:03}", i + 1),
-                        index: i + 1,
+                        name: format!("{prefix}verify-{:03}", idx + 1),
+                        index: idx + 1,
                         coded: s.coded.clone(),
                         values,
-                        seed: self.seed(2 + 2 * round, i + 1),
+                        seed: self.seed(2 + 2 * round, idx + 1),
+                        replicate: (rv > 1).then_some((i + 1, j + 1)),
                     }
                 })
                 .collect(),
@@ -1072,21 +1292,149 @@ impl Campaign {
             Ok(y) => y,
             Err(o) => return Ok(Err(o)),
         };
-        out.candidates = vplan
-            .runs
+        let conf = vspec.confidence;
+        out.candidates = solved
+            .solutions
             .iter()
-            .zip(&solved.solutions)
-            .zip(&yv)
-            .map(|((r, s), &v)| Candidate {
-                run: r.name.clone(),
-                coded: s.coded.clone(),
-                actual: s.actual.clone().unwrap_or_default(),
-                predicted: s.predicted,
-                verified: v,
-                relative_error: (v - self.cfg.target).abs() / self.cfg.target.abs(),
+            .enumerate()
+            .map(|(i, s)| {
+                let idx: Vec<usize> = (0..rv).map(|j| j * nc + i).collect();
+                let values: Vec<f64> = idx.iter().map(|&k| yv[k]).collect();
+                let runs: Vec<String> = idx.iter().map(|&k| vplan.runs[k].name.clone()).collect();
+                let mean = tilth_doe::replicate::mean(&values);
+                let (interval, source) = self.verification_interval(&values, noise);
+                Candidate {
+                    run: runs[0].clone(),
+                    coded: s.coded.clone(),
+                    actual: s.actual.clone().unwrap_or_default(),
+                    predicted: s.predicted,
+                    verified: mean,
+                    relative_error: (mean - t).abs() / t.abs(),
+                    target_in_interval: interval.as_ref().map(|iv| iv.contains(t)),
+                    interval,
+                    interval_source: source,
+                    prediction: m.interval_coded(&s.coded, rv, 1.0 - conf).ok(),
+                    runs,
+                    values,
+                }
             })
             .collect();
+        out.twin = self.twin_location(&m, ranges, &out, target);
         Ok(Ok(out))
+    }
+
+    /// The interval of a verified mean: from the replicates' own scatter (two or more), else
+    /// from the noise stage's σ (one run), else none; with the words for its source.
+    fn verification_interval(
+        &self,
+        values: &[f64],
+        noise: Option<&NoiseResult>,
+    ) -> (Option<tilth_doe::MeanInterval>, Option<String>) {
+        let conf = self.cfg.verification.confidence;
+        if values.len() >= 2 {
+            return (
+                tilth_doe::replicate::mean_interval(values, conf).ok(),
+                Some(format!(
+                    "the {} verification runs' own scatter",
+                    values.len()
+                )),
+            );
+        }
+        match noise {
+            Some(n) if n.df > 0 => (
+                tilth_doe::replicate::mean_interval_with(
+                    tilth_doe::replicate::mean(values),
+                    values.len(),
+                    n.std_dev,
+                    n.df,
+                    conf,
+                )
+                .ok(),
+                Some(format!("the noise stage's σ ({} df)", n.df)),
+            ),
+            _ => (None, None),
+        }
+    }
+
+    /// Where a twin target's known parameters lie relative to the round's solution set.
+    fn twin_location(
+        &self,
+        m: &FittedModel,
+        ranges: &[Factor],
+        round: &SurfaceRound,
+        target: &TargetResult,
+    ) -> Option<TwinLocation> {
+        if target.kind != "twin" {
+            return None;
+        }
+        let t = target.mean;
+        let known = |name: &str| {
+            target
+                .parameters
+                .iter()
+                .find(|p| p.name == name)
+                .map(|p| p.value)
+        };
+        let coded: Vec<f64> = ranges
+            .iter()
+            .map(|f| f.to_coded(known(&f.name).unwrap_or(f.mid())))
+            .collect();
+        let held_elsewhere: Vec<String> = round
+            .held
+            .iter()
+            .filter(|h| {
+                let f = &self.cfg.factors[self.cfg.factor_index(&h.name).expect("factor")];
+                known(&h.name).is_some_and(|v| (v - h.value).abs() > 1e-9 * (f.high - f.low).abs())
+            })
+            .map(|h| h.name.clone())
+            .collect();
+        let inside_box = coded.iter().all(|c| c.abs() <= 1.0 + 1e-9);
+        let predicted = m.predict_coded(&coded);
+        let relative_deviation = (predicted - t) / t.abs();
+        let k = coded.len();
+        let loc = tilth_doe::locate(m, &coded, t, &vec![-1.0; k], &vec![1.0; k]);
+        let nearest = round
+            .candidates
+            .iter()
+            .map(|c| {
+                let d = c
+                    .coded
+                    .iter()
+                    .zip(&coded)
+                    .map(|(a, b)| (a - b).powi(2))
+                    .sum::<f64>()
+                    .sqrt();
+                (c.run.clone(), d)
+            })
+            .min_by(|a, b| a.1.total_cmp(&b.1));
+        Some(TwinLocation {
+            in_solution_set: inside_box
+                && held_elsewhere.is_empty()
+                && relative_deviation.abs() <= self.cfg.tolerance,
+            coded,
+            inside_box,
+            held_elsewhere,
+            predicted,
+            relative_deviation,
+            level_set_distance: loc.distance,
+            nearest_candidate_distance: nearest.as_ref().map(|n| n.1),
+            nearest_candidate: nearest.map(|n| n.0),
+        })
+    }
+
+    /// The runs of `plan` with their responses `y` and how each response was read.
+    fn run_results(&self, plan: &StagePlan, y: &[f64]) -> Vec<RunResult> {
+        plan.runs
+            .iter()
+            .zip(y)
+            .map(|(r, &v)| RunResult {
+                name: r.name.clone(),
+                coded: r.coded.clone(),
+                values: r.values.clone(),
+                response: v,
+                rest: crate::rest::read(&self.run_dir(&r.name)),
+            })
+            .collect()
     }
 
     fn response_symbol(&self) -> String {
@@ -1098,7 +1446,10 @@ impl Campaign {
         screening: ScreeningResult,
         rounds: Vec<SurfaceRound>,
         unreachable: Option<String>,
+        noise: Option<NoiseResult>,
+        target: TargetResult,
     ) -> CampaignResult {
+        let t = target.mean;
         let best = best_candidate(&rounds).map(|(round, c)| (round, c.clone()));
         let chosen = best.map(|(round, c)| {
             let r = &rounds[round];
@@ -1126,45 +1477,90 @@ impl Campaign {
                 predicted: c.predicted,
                 verified: c.verified,
                 relative_error: c.relative_error,
+                values: c.values.clone(),
+                interval: c.interval.clone(),
+                target_in_interval: c.target_in_interval,
+                prediction: c.prediction.clone(),
             }
         });
         let within = chosen
             .as_ref()
             .is_some_and(|c| c.relative_error <= self.cfg.tolerance);
         let unit = &self.cfg.response_unit;
+        let tn = crate::report::num(t);
+        let interval_words = |c: &Chosen| {
+            match (&c.interval, c.target_in_interval) {
+            (Some(iv), Some(inside)) => format!(
+                " The {:.0} % interval of the verified mean ({} run{}) is [{}, {}] {unit}: the target lies {}.",
+                100.0 * iv.confidence,
+                c.values.len().max(1),
+                if c.values.len() > 1 { "s" } else { "" },
+                crate::report::num(iv.low),
+                crate::report::num(iv.high),
+                if inside { "inside it" } else { "OUTSIDE it" }
+            ),
+            _ => String::new(),
+        }
+        };
         let conclusion = match (&chosen, unreachable) {
             (_, Some(msg)) => msg,
             (Some(c), None) if within => format!(
-                "Chosen set: run {} with {}; verified {} = {:.6} {unit} against the target {} {unit}: relative error \
-                 {:.2} %, within the tolerance of {:.2} %.",
+                "Chosen set: run {} with {}; verified {} = {:.6} {unit} against the target {tn} {unit}: relative error \
+                 {:.2} %, within the tolerance of {:.2} %.{}",
                 c.run,
                 params_text(&c.parameters),
                 self.cfg.response,
                 c.verified,
-                self.cfg.target,
                 100.0 * c.relative_error,
-                100.0 * self.cfg.tolerance
+                100.0 * self.cfg.tolerance,
+                interval_words(c)
             ),
             (Some(c), None) => format!(
                 "NOT within the tolerance: the best verified set (run {} with {}) gives {} = {:.6} {unit} against the target \
-                 {} {unit}, a relative error of {:.2} % > {:.2} %. Next step: set `refinement_rounds` (now {}) to fit a new \
+                 {tn} {unit}, a relative error of {:.2} % > {:.2} %.{} Next step: set `refinement_rounds` (now {}) to fit a new \
                  response surface on a box around this set, add centre points, or revisit the factor ranges.",
                 c.run,
                 params_text(&c.parameters),
                 self.cfg.response,
                 c.verified,
-                self.cfg.target,
                 100.0 * c.relative_error,
                 100.0 * self.cfg.tolerance,
+                interval_words(c),
                 self.cfg.refinement_rounds
             ),
             (None, None) => "No candidate was verified.".into(),
         };
+        let mut not_at_rest: Vec<String> = Vec::new();
+        let mut flag = |runs: &[RunResult]| {
+            not_at_rest.extend(
+                runs.iter()
+                    .filter(|r| r.rest.as_ref().is_some_and(|x| !x.at_rest))
+                    .map(|r| r.name.clone()),
+            )
+        };
+        if let Some(n) = &noise {
+            flag(&n.runs);
+        }
+        flag(&target.runs);
+        flag(&screening.runs);
+        for r in &rounds {
+            flag(&r.runs);
+        }
+        // Verification runs are not in a run table of their own: read their flags here.
+        for r in &rounds {
+            for c in &r.candidates {
+                for name in &c.runs {
+                    if crate::rest::read(&self.run_dir(name)).is_some_and(|x| !x.at_rest) {
+                        not_at_rest.push(name.clone());
+                    }
+                }
+            }
+        }
         CampaignResult {
             campaign: self.cfg.name.clone(),
             response: self.cfg.response.clone(),
             unit: unit.clone(),
-            target: self.cfg.target,
+            target: t,
             tolerance: self.cfg.tolerance,
             factors: self.cfg.factors.clone(),
             screening,
@@ -1172,6 +1568,9 @@ impl Campaign {
             chosen,
             within_tolerance: within,
             conclusion,
+            noise,
+            target_detail: Some(target),
+            not_at_rest,
         }
     }
 
@@ -1334,19 +1733,6 @@ fn params_text(p: &[Parameter]) -> String {
         .map(|p| format!("{} = {}", p.name, crate::report::num(p.value)))
         .collect::<Vec<_>>()
         .join(", ")
-}
-
-fn run_results(plan: &StagePlan, y: &[f64]) -> Vec<RunResult> {
-    plan.runs
-        .iter()
-        .zip(y)
-        .map(|(r, &v)| RunResult {
-            name: r.name.clone(),
-            coded: r.coded.clone(),
-            values: r.values.clone(),
-            response: v,
-        })
-        .collect()
 }
 
 fn term_results(a: &Analysis) -> Vec<TermResult> {

@@ -34,6 +34,8 @@
 //! ```
 
 use crate::error::{CampaignError, Result};
+pub use crate::noise::{NoiseSpec, VerificationSpec};
+pub use crate::target::TargetSpec;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -53,8 +55,10 @@ pub struct CampaignConfig {
     /// Unit of the response, for the report (e.g. `kg`).
     #[serde(default = "default_unit")]
     pub response_unit: String,
-    /// Measured value the calibration must reproduce, response units (paper: 3.23205 kg).
-    pub target: f64,
+    /// What the calibration must reproduce, response units (paper: 3.23205 kg): a value, a
+    /// measured mean with its SD, replicate measurements, or a twin experiment
+    /// ([`crate::target`]).
+    pub target: TargetSpec,
     /// How many candidate solutions of ŷ = target to verify by simulation (1..=20).
     #[serde(default = "default_candidates")]
     pub candidates: usize,
@@ -85,6 +89,12 @@ pub struct CampaignConfig {
     /// The soil bed made once and loaded by every run (SPEC §7).
     #[serde(default)]
     pub shared_bed: SharedBedSpec,
+    /// The noise stage before the screening ([`crate::noise`]; off unless `replicates` ≥ 2).
+    #[serde(default)]
+    pub noise: NoiseSpec,
+    /// Replicated verification runs ([`crate::noise::VerificationSpec`]).
+    #[serde(default)]
+    pub verification: VerificationSpec,
 }
 
 /// The soil bed shared by the campaign's runs: made once, before the first stage, into
@@ -182,6 +192,15 @@ pub struct ScreeningSpec {
     /// Significance level of the screening (0 < α < 1; paper 0.05).
     #[serde(default = "default_alpha")]
     pub alpha: f64,
+    /// Replicates of every design run (1 to 20; default 1), each with its own seed: their
+    /// scatter is the pure error of the analysis. With `noise.detectable_effect` the noise
+    /// stage chooses them instead.
+    #[serde(default = "default_replicates")]
+    pub replicates: usize,
+}
+
+fn default_replicates() -> usize {
+    1
 }
 
 fn default_pb() -> String {
@@ -200,6 +219,7 @@ impl Default for ScreeningSpec {
             design: default_pb(),
             runs: default_pb_runs(),
             alpha: default_alpha(),
+            replicates: 1,
         }
     }
 }
@@ -221,6 +241,9 @@ pub struct SurfaceSpec {
     /// Significance level marked in the ANOVA (0 < α < 1).
     #[serde(default = "default_alpha")]
     pub alpha: f64,
+    /// Replicates of every design run, centre points included (1 to 10; default 1).
+    #[serde(default = "default_replicates")]
+    pub replicates: usize,
 }
 
 fn default_bbd() -> String {
@@ -240,6 +263,7 @@ impl Default for SurfaceSpec {
             center_points: default_center(),
             ccd_type: default_ccd_type(),
             alpha: default_alpha(),
+            replicates: 1,
         }
     }
 }
@@ -446,13 +470,6 @@ impl CampaignConfig {
                 "a key of summary.json, e.g. adhered_mass_kg",
             ));
         }
-        if !self.target.is_finite() || self.target == 0.0 {
-            return Err(bad(
-                "target",
-                self.target,
-                "a finite non-zero number (the relative error divides by it)",
-            ));
-        }
         if !(1..=20).contains(&self.candidates) {
             return Err(bad("candidates", self.candidates, "1 to 20"));
         }
@@ -561,6 +578,8 @@ impl CampaignConfig {
             ));
         }
         self.validate_executor()?;
+        self.target.validate(&self.factors)?;
+        crate::noise::validate(self)?;
         let b = &self.shared_bed;
         if !["auto", "on", "off"].contains(&b.mode.as_str()) {
             return Err(bad("shared_bed.mode", &b.mode, "auto, on or off"));

@@ -24,6 +24,12 @@
 //! exit with status 1 and no summary), and every call appends the run name to
 //! `invocations.log` there (`NAME resumed` for a call with `--resume`).
 //!
+//! How the response was read, as `tilth run`'s summary has it (SPEC §10): the summary's
+//! `response` object says rule `at_rest`, read at 3.5 s, at rest since 2.9 s, loose soil at
+//! 0.002 m/s, no drift — unless the run is listed in `fake-restless.txt` of the campaign
+//! directory (or its scenario has `[fake] at_rest = false`): then `at_rest` is false, with no
+//! rest time, 0.3 m/s and a drift of −0.02 kg, as a run read while soil still falls off the tool.
+//!
 //! Checkpoints, as `tilth run` has them: a finished run leaves `checkpoint.json` (the number of
 //! time-series rows written and the response). A run listed in `fake-kill.txt` of the campaign
 //! directory that is started afresh writes the first half of its time series and
@@ -235,6 +241,25 @@ pub fn simulate_with(dir: &Path, resume: bool) -> Result<(), String> {
         );
         kill_self();
     }
+    let at_rest = !listed(campaign, "fake-restless.txt", &name)
+        && doc
+            .get("fake")
+            .and_then(|f| f.get("at_rest"))
+            .and_then(toml::Value::as_bool)
+            .unwrap_or(true);
+    let response = if at_rest {
+        serde_json::json!({
+            "rule": "at_rest", "read_at_s": 3.5, "window_s": 0.2, "readings": 1,
+            "at_rest": true, "rest_since_s": 2.9, "rest_speed_m_s": 0.01, "rest_time_s": 0.2,
+            "loose_speed_m_s": 0.002, "adhered_mass_drift_kg": 0.0,
+        })
+    } else {
+        serde_json::json!({
+            "rule": "at_rest", "read_at_s": 3.5, "window_s": 0.2, "readings": 1,
+            "at_rest": false, "rest_since_s": null, "rest_speed_m_s": 0.01, "rest_time_s": 0.2,
+            "loose_speed_m_s": 0.3, "adhered_mass_drift_kg": -0.02,
+        })
+    };
     println!("tilth-fake-sim (test double): {name}: X = {x:?}, seed {seed}, adhered_mass_kg = {y}");
     let summary = serde_json::json!({
         "tilth_version": "fake",
@@ -246,6 +271,7 @@ pub fn simulate_with(dir: &Path, resume: bool) -> Result<(), String> {
         "finished": true,
         "stopped_by": null,
         "responses": { "adhered_mass_kg": y },
+        "response": response,
     });
     for i in first..ROWS {
         ts += &row(i, y);

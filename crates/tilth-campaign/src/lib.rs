@@ -13,14 +13,21 @@
 //! - [`lock`]: lock files against two commands on one campaign or one run at a time;
 //! - [`stats`]: every call into `tilth-doe`; [`report`]: the report; [`plan`]: the plan and
 //!   its cost; [`patch`]: dotted-path edits of the scenario;
+//! - [`noise`]: the noise stage (centre-point replicates, σ, the screening's detectable effect
+//!   and replicates) and replicated verification; [`target`]: the target with its uncertainty
+//!   (a value, a measured mean and SD, replicate measurements, a twin experiment); [`rest`]:
+//!   whether a run's response was read at rest;
 //! - [`fake_sim`]: a test double of the simulator (Eq. (6) plus seeded noise).
 //!
 //! Choices where the spec is silent: replicated runs get distinct scenario seeds
 //! (`seeds.runs + 1000·stage + index − 1`), because a DEM run is deterministic and identical
 //! seeds would make replicates identical; the response-surface factors are the significant
 //! ones in campaign-file order, filled up (or trimmed) by p-value to what the design takes;
-//! candidates are the optimiser's distinct solutions nearest the centre first; a run with a
-//! summary that says `finished: false` counts as failed.
+//! candidates are the optimiser's distinct solutions, picked farthest point first over the
+//! solution set and listed nearest the centre first; a run with a summary that says
+//! `finished: false` counts as failed; replicates of a design are run in blocks (`screening-001`
+//! … `-012` the first replicate, `-013` … `-024` the second), so that the first block's names
+//! and scenarios do not depend on how many replicates the noise stage chooses.
 
 pub mod campaign;
 pub mod config;
@@ -28,12 +35,15 @@ pub mod error;
 pub mod executor;
 pub mod fake_sim;
 pub mod lock;
+pub mod noise;
 pub mod patch;
 pub mod plan;
 pub mod report;
+pub mod rest;
 pub mod result;
 pub mod rundir;
 pub mod stats;
+pub mod target;
 
 pub use campaign::{AdvanceOptions, Campaign, FailedRun, Outcome, RunSpec, StagePlan, StateRecord};
 pub use config::CampaignConfig;

@@ -168,6 +168,87 @@ pub fn cost_with(cfg: &CampaignConfig, campaign_file: &Path, inputs: &CostInputs
     }
 }
 
+/// Runs of a twin target at its known parameters (0 for other targets).
+fn twin_runs(cfg: &CampaignConfig) -> usize {
+    match &cfg.target {
+        crate::target::TargetSpec::Twin { replicates, .. } => *replicates,
+        _ => 0,
+    }
+}
+
+/// The stages before the screening (noise, twin target) in words, with the screening's
+/// replicates as far as they are known before anything runs: (text, replicates with a CV of
+/// 5 %, the most replicates).
+fn pre_screening_text(cfg: &CampaignConfig) -> Result<(String, usize, usize)> {
+    let mut s = String::new();
+    let n = &cfg.noise;
+    let r_fixed = cfg.screening.replicates;
+    let mut r_typ = r_fixed;
+    let mut r_max = r_fixed;
+    if n.replicates > 0 {
+        let _ = writeln!(
+            s,
+            "\nStage 0, noise: {} runs at the centre point (every factor at its middle level, each with its own \
+             seed): their standard deviation σ, and the smallest effect the screening detects at α = {} with {:.0} % \
+             power.",
+            n.replicates,
+            cfg.screening.alpha,
+            100.0 * n.power
+        );
+        match n.detectable_effect {
+            Some(e) => {
+                let _ = writeln!(
+                    s,
+                    "  Replicates of every screening run: the fewest (1 to {}) that detect an effect of {:.1} % of \
+                     the centre mean. By the coefficient of variation the noise stage may find:",
+                    n.max_replicates,
+                    100.0 * e
+                );
+                r_max = n.max_replicates;
+            }
+            None => {
+                let _ = writeln!(
+                    s,
+                    "  The screening runs {r_fixed} time(s) each (no noise.detectable_effect); by the coefficient of \
+                     variation the noise stage may find, the effect it detects:"
+                );
+            }
+        }
+        let _ = writeln!(
+            s,
+            "  {:>6}  {:>10}  {:>22}",
+            "CV", "replicates", "detectable effect"
+        );
+        for cv in [0.02, 0.05, 0.10, 0.20, 0.40] {
+            let (r, ok, det) = crate::noise::replicates_for_cv(cfg, cv)?;
+            if cv == 0.05 {
+                r_typ = r;
+            }
+            let _ = writeln!(
+                s,
+                "  {:>5.0} %  {:>10}  {:>20.1} %{}",
+                100.0 * cv,
+                r,
+                100.0 * det,
+                if ok {
+                    ""
+                } else {
+                    "  the design cannot resolve the stated effect"
+                }
+            );
+        }
+    }
+    if let crate::target::TargetSpec::Twin { replicates, .. } = &cfg.target {
+        let _ = writeln!(
+            s,
+            "\nTarget: {replicates} runs at the known parameters (a twin experiment); their mean is the target, with \
+             its {:.0} % interval.",
+            100.0 * cfg.verification.confidence
+        );
+    }
+    Ok((s, r_typ, r_max))
+}
+
 /// Human-readable seconds.
 pub fn duration(s: f64) -> String {
     if s < 120.0 {
@@ -198,7 +279,10 @@ pub fn plan_text_with(
     let _ = writeln!(
         s,
         "Campaign `{}`: response `{}` ({}), target {}",
-        cfg.name, cfg.response, cfg.response_unit, cfg.target
+        cfg.name,
+        cfg.response,
+        cfg.response_unit,
+        cfg.target.describe()
     );
     let _ = writeln!(s, "\nFactors:");
     for f in &cfg.factors {
@@ -208,13 +292,22 @@ pub fn plan_text_with(
             f.name, f.path, f.low, f.high, f.unit
         );
     }
+    let (pre, r_typ, r_max) = pre_screening_text(cfg)?;
+    s += &pre;
     let _ = writeln!(
         s,
-        "\nStage 1, screening: {} ({} runs, {} dummy columns, α = {})",
+        "\nStage 1, screening: {} ({} runs, {} dummy columns, α = {}){}",
         design.kind,
         design.n_runs(),
         design.n_columns() - nf,
-        cfg.screening.alpha
+        cfg.screening.alpha,
+        if cfg.noise.detectable_effect.is_some() {
+            format!(", every run 1 to {r_max} times as the noise stage chooses")
+        } else if r_max > 1 {
+            format!(", every run {r_max} times")
+        } else {
+            String::new()
+        }
     );
     let _ = write!(s, "  {:<15}", "run");
     for c in &design.columns {
@@ -242,10 +335,27 @@ pub fn plan_text_with(
             rsm.push((k, n));
         }
     }
+    let rv = cfg.verification.replicates;
+    let rs = cfg.response_surface.replicates;
+    if rs > 1 {
+        let _ = writeln!(
+            s,
+            "  (every response-surface run {rs} times: the counts above × {rs})"
+        );
+    }
     let _ = writeln!(
         s,
-        "\nStage 3, verification: {} runs (one per candidate solution of ŷ = {}).",
-        cfg.candidates, cfg.target
+        "\nStage 3, verification: {} runs ({} candidate solutions of ŷ = target, spread over the solution set{}).",
+        cfg.candidates * rv,
+        cfg.candidates,
+        if rv > 1 {
+            format!(
+                ", each run {rv} times: the verified mean with its {:.0} % interval",
+                100.0 * cfg.verification.confidence
+            )
+        } else {
+            String::new()
+        }
     );
     if cfg.refinement_rounds > 0 {
         let _ = writeln!(
@@ -258,11 +368,19 @@ pub fn plan_text_with(
     let k_typ = kmin.max(3.min(nf)).min(kmax);
     let n_typ = stats::surface_runs(k_typ, &cfg.response_surface).unwrap_or(0);
     let n_max = rsm.last().map_or(0, |r| r.1);
-    let total_typ = design.n_runs() + n_typ + cfg.candidates;
-    let total_max = design.n_runs() + (n_max + cfg.candidates) * (1 + cfg.refinement_rounds);
+    let before = cfg.noise.replicates + twin_runs(cfg);
+    let total_typ = before + design.n_runs() * r_typ + n_typ * rs + cfg.candidates * rv;
+    let total_max = before
+        + design.n_runs() * r_max
+        + (n_max * rs + cfg.candidates * rv) * (1 + cfg.refinement_rounds);
     let _ = writeln!(
         s,
-        "\nTotal runs: {total_typ} with {k_typ} significant factors; at most {total_max}."
+        "\nTotal runs: {total_typ} with {k_typ} significant factors{}; at most {total_max}.",
+        if cfg.noise.detectable_effect.is_some() {
+            format!(" and the {r_typ} screening replicate(s) of a CV of 5 %")
+        } else {
+            String::new()
+        }
     );
     let c = cost_with(cfg, campaign_file, inputs);
     let par = if cfg.executor.kind == "local" {

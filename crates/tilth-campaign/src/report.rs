@@ -204,6 +204,161 @@ fn stats_para(s: &FitStats) -> Block {
     ))
 }
 
+/// A run table: the run, its coded levels, the response, and — when any run's summary says how
+/// its response was read — whether it was at rest.
+fn run_table(coded_names: &[String], resp: &str, runs: &[RunResult]) -> Block {
+    let rest = runs.iter().any(|r| r.rest.is_some());
+    let mut h = vec!["Run".to_string()];
+    h.extend(coded_names.iter().cloned());
+    h.push(resp.to_string());
+    if rest {
+        h.push("At rest".into());
+    }
+    Block::Table(
+        h,
+        runs.iter()
+            .map(|run| {
+                let mut row = vec![run.name.clone()];
+                row.extend(run.coded.iter().map(|v| coded(*v)));
+                row.push(num(run.response));
+                if rest {
+                    row.push(crate::rest::flag(run.rest.as_ref()).into());
+                }
+                row
+            })
+            .collect(),
+    )
+}
+
+fn interval_text(iv: &tilth_doe::MeanInterval) -> String {
+    format!("[{}, {}]", num(iv.low), num(iv.high))
+}
+
+/// The target section: its kind, value, uncertainty and (twin) the runs at the known parameters.
+fn target_blocks(r: &CampaignResult, b: &mut Vec<Block>) {
+    let Some(t) = &r.target_detail else {
+        return;
+    };
+    let unit = &r.unit;
+    if t.kind == "value" {
+        return;
+    }
+    b.push(Block::Heading(2, "Target".into()));
+    let ci = t
+        .interval
+        .as_ref()
+        .map(|iv| {
+            format!(
+                "; {:.0} % interval of the mean {} {unit}",
+                100.0 * iv.confidence,
+                interval_text(iv)
+            )
+        })
+        .unwrap_or_default();
+    let sd = t
+        .std_dev
+        .map(|s| format!(", standard deviation {} {unit}", num(s)))
+        .unwrap_or_default();
+    let n = t.n.map(|n| format!(" of {n} values")).unwrap_or_default();
+    let what = match t.kind.as_str() {
+        "twin" => format!(
+            "A twin experiment: the target is the mean of {} runs of the base scenario at the known parameters {}              (the others at their middle level)",
+            t.runs.len(),
+            t.parameters
+                .iter()
+                .filter(|p| r.factors.iter().any(|f| f.name == p.name && (p.value - 0.5 * (f.low + f.high)).abs() > 1e-12 * (f.high - f.low)))
+                .map(|p| format!("{} = {}", p.name, num(p.value)))
+                .collect::<Vec<_>>()
+                .join(", ")
+        ),
+        "measured" => "A measured mean with the standard deviation of its measurements".into(),
+        _ => "The mean of replicate measurements".into(),
+    };
+    b.push(Block::Para(format!(
+        "{what}: mean{n} {} {unit}{sd}{ci}.",
+        num(t.mean)
+    )));
+    if !t.runs.is_empty() {
+        let names: Vec<String> = r.factors.iter().map(|f| f.name.clone()).collect();
+        b.push(run_table(
+            &names,
+            &format!("{} ({unit})", r.response),
+            &t.runs,
+        ));
+    } else if !t.values.is_empty() && t.kind == "replicates" {
+        b.push(Block::Para(format!(
+            "Measurements: {} {unit}.",
+            t.values
+                .iter()
+                .map(|v| num(*v))
+                .collect::<Vec<_>>()
+                .join(", ")
+        )));
+    }
+}
+
+/// The noise stage's section.
+fn noise_blocks(r: &CampaignResult, b: &mut Vec<Block>) {
+    let Some(n) = &r.noise else {
+        return;
+    };
+    let unit = &r.unit;
+    b.push(Block::Heading(
+        2,
+        "Noise: replicates at the centre point".into(),
+    ));
+    b.push(Block::Para(n.statement.clone()));
+    let names: Vec<String> = r.factors.iter().map(|f| f.name.clone()).collect();
+    b.push(run_table(
+        &names,
+        &format!("{} ({unit})", r.response),
+        &n.runs,
+    ));
+    let stated = n.stated_effect_abs.is_some();
+    let mut h: Vec<String> = ["Replicates per screening run", "Runs", "Residual df"]
+        .map(String::from)
+        .to_vec();
+    h.push(format!(
+        "Detectable effect at {:.0} % power ({unit})",
+        100.0 * n.power
+    ));
+    h.push("% of centre mean".into());
+    if stated {
+        h.push(format!(
+            "Power for {} {unit}",
+            num(n.stated_effect_abs.unwrap_or(0.0))
+        ));
+    }
+    h.push("Chosen".into());
+    b.push(Block::Table(
+        h,
+        n.table
+            .iter()
+            .map(|l| {
+                let mut row = vec![
+                    l.replicates.to_string(),
+                    l.runs.to_string(),
+                    l.df.to_string(),
+                    num(l.detectable_effect),
+                    format!("{:.1}", l.detectable_percent),
+                ];
+                if stated {
+                    row.push(
+                        l.power
+                            .map_or(String::new(), |p| format!("{:.1} %", 100.0 * p)),
+                    );
+                }
+                row.push(if l.replicates == n.replicates {
+                    "yes".into()
+                } else {
+                    String::new()
+                });
+                row
+            })
+            .collect(),
+    ));
+}
+
 /// The blocks of the report; draws the charts into `report/` under the campaign directory.
 pub fn build(c: &Campaign, r: &CampaignResult) -> Result<Vec<Block>> {
     let dir = c.dir.join("report");
@@ -215,12 +370,24 @@ pub fn build(c: &Campaign, r: &CampaignResult) -> Result<Vec<Block>> {
         format!("Calibration campaign `{}`", r.campaign),
     )];
     b.push(Block::Para(format!(
-        "Response `{}` ({unit}); measured target {} {unit}; accepted relative error {:.2} %. {}",
+        "Response `{}` ({unit}); {} target {} {unit}; accepted relative error {:.2} %. {}",
         r.response,
-        r.target,
+        match r.target_detail.as_ref().map(|t| t.kind.as_str()) {
+            Some("twin") => "twin-experiment",
+            _ => "measured",
+        },
+        num(r.target),
         100.0 * r.tolerance,
         r.conclusion
     )));
+    if !r.not_at_rest.is_empty() {
+        b.push(Block::Para(format!(
+            "WARNING: {} run(s) were read while the soil was not at rest (their summary says at_rest = false): {}. \
+             Their responses may still have been changing; see the run tables (column \"At rest\").",
+            r.not_at_rest.len(),
+            r.not_at_rest.join(", ")
+        )));
+    }
     b.push(Block::Heading(2, "Factors".into()));
     b.push(Block::Table(
         [
@@ -249,27 +416,30 @@ pub fn build(c: &Campaign, r: &CampaignResult) -> Result<Vec<Block>> {
             })
             .collect(),
     ));
+    target_blocks(r, &mut b);
+    noise_blocks(r, &mut b);
     // Screening.
     let s = &r.screening;
     b.push(Block::Heading(
         2,
-        format!("Screening ({}, α = {})", s.design, s.alpha),
+        if s.replicates > 1 {
+            format!(
+                "Screening ({}, {} replicates of every run, α = {})",
+                s.design, s.replicates, s.alpha
+            )
+        } else {
+            format!("Screening ({}, α = {})", s.design, s.alpha)
+        },
     ));
-    let mut h = vec!["Run".to_string()];
-    h.extend(r.factors.iter().map(|f| f.name.clone()));
-    h.push(resp.clone());
-    b.push(Block::Table(
-        h,
-        s.runs
-            .iter()
-            .map(|run| {
-                let mut row = vec![run.name.clone()];
-                row.extend(run.coded.iter().map(|v| coded(*v)));
-                row.push(num(run.response));
-                row
-            })
-            .collect(),
-    ));
+    if s.replicates > 1 {
+        b.push(Block::Para(format!(
+            "Every design run was made {} times (in blocks, each run with its own seed); the replicates' scatter is \
+             the pure error of the ANOVA and the dummy columns its lack of fit.",
+            s.replicates
+        )));
+    }
+    let names: Vec<String> = r.factors.iter().map(|f| f.name.clone()).collect();
+    b.push(run_table(&names, &resp, &s.runs));
     b.push(Block::Table(
         [
             "Factor",
@@ -361,22 +531,7 @@ pub fn build(c: &Campaign, r: &CampaignResult) -> Result<Vec<Block>> {
             }
         )));
         let names: Vec<String> = round.ranges.iter().map(|f| f.name.clone()).collect();
-        let mut h = vec!["Run".to_string()];
-        h.extend(names.iter().cloned());
-        h.push(resp.clone());
-        b.push(Block::Table(
-            h,
-            round
-                .runs
-                .iter()
-                .map(|run| {
-                    let mut row = vec![run.name.clone()];
-                    row.extend(run.coded.iter().map(|v| coded(*v)));
-                    row.push(num(run.response));
-                    row
-                })
-                .collect(),
-        ));
+        b.push(run_table(&names, &resp, &round.runs));
         b.push(Block::Heading(3, "ANOVA of the quadratic model".into()));
         b.push(anova_table(&round.anova));
         b.push(stats_para(&round.stats));
@@ -488,6 +643,30 @@ pub fn build(c: &Campaign, r: &CampaignResult) -> Result<Vec<Block>> {
                 num(hi),
             )));
         }
+        if round.candidates.len() > 1 {
+            b.push(Block::Para(format!(
+                "The optimiser found {} distinct points of the solution set; the {} candidates were picked from them \
+                 farthest point first (coded units), the closest two {} apart.",
+                round.solutions_found,
+                round.candidates.len(),
+                round.candidate_spacing.map_or("n/a".into(), num)
+            )));
+        }
+        let with_iv = round
+            .candidates
+            .iter()
+            .any(|c| c.interval.is_some() || c.values.len() > 1 || c.prediction.is_some());
+        let conf = round
+            .candidates
+            .iter()
+            .find_map(|c| c.interval.as_ref().map(|i| i.confidence))
+            .or_else(|| {
+                round
+                    .candidates
+                    .iter()
+                    .find_map(|c| c.prediction.as_ref().map(|p| 1.0 - p.alpha))
+            })
+            .unwrap_or(0.95);
         let mut h = vec!["Run".to_string()];
         h.extend(names.iter().cloned());
         h.extend([
@@ -495,6 +674,14 @@ pub fn build(c: &Campaign, r: &CampaignResult) -> Result<Vec<Block>> {
             format!("Verified ({unit})"),
             "Relative error %".into(),
         ]);
+        if with_iv {
+            h.extend([
+                "Runs".into(),
+                format!("{:.0} % CI of the verified mean", 100.0 * conf),
+                "Target in CI".into(),
+                format!("Model {:.0} % PI", 100.0 * conf),
+            ]);
+        }
         b.push(Block::Table(
             h,
             round
@@ -508,10 +695,43 @@ pub fn build(c: &Campaign, r: &CampaignResult) -> Result<Vec<Block>> {
                         num(cand.verified),
                         format!("{:.2}", 100.0 * cand.relative_error),
                     ]);
+                    if with_iv {
+                        row.extend([
+                            cand.values.len().max(1).to_string(),
+                            cand.interval.as_ref().map_or(String::new(), interval_text),
+                            match cand.target_in_interval {
+                                Some(true) => "yes".into(),
+                                Some(false) => "NO".into(),
+                                None => String::new(),
+                            },
+                            cand.prediction.as_ref().map_or(String::new(), |p| {
+                                format!("[{}, {}]", num(p.pi_low), num(p.pi_high))
+                            }),
+                        ]);
+                    }
                     row
                 })
                 .collect(),
         ));
+        if let Some(src) = round
+            .candidates
+            .iter()
+            .find_map(|c| c.interval_source.clone())
+        {
+            b.push(Block::Para(format!(
+                "The interval of a verified mean uses {src}; the model's prediction interval (PI) is that of the mean \
+                 of as many future runs at the candidate."
+            )));
+        }
+        if let Some(tw) = &round.twin {
+            b.push(Block::Para(twin_text(
+                tw,
+                &names,
+                unit,
+                r.target,
+                r.tolerance,
+            )));
+        }
     }
     // The chosen set.
     b.push(Block::Heading(2, "Chosen parameters".into()));
@@ -533,21 +753,88 @@ pub fn build(c: &Campaign, r: &CampaignResult) -> Result<Vec<Block>> {
                     .collect(),
             ));
             b.push(Block::Para(format!(
-                "Verification run {}: {} = {} {unit} (predicted {} {unit}) against the measured {} {unit}: \
-                 relative error {:.2} % ({} the tolerance of {:.2} %).",
-                ch.run,
+                "Verification run {}: {} = {} {unit} (predicted {} {unit}) against the target {} {unit}: \
+                 relative error {:.2} % ({} the tolerance of {:.2} %).{}",
+                if ch.values.len() > 1 {
+                    format!("{} and its {} replicates (mean)", ch.run, ch.values.len() - 1)
+                } else {
+                    ch.run.clone()
+                },
                 r.response,
                 num(ch.verified),
                 num(ch.predicted),
-                r.target,
+                num(r.target),
                 100.0 * ch.relative_error,
                 if r.within_tolerance { "within" } else { "NOT within" },
-                100.0 * r.tolerance
+                100.0 * r.tolerance,
+                chosen_interval_text(ch, unit)
             )));
         }
         None => b.push(Block::Para(r.conclusion.clone())),
     }
     Ok(b)
+}
+
+/// The verified mean's interval, the target's place in it and the model's prediction interval.
+fn chosen_interval_text(ch: &Chosen, unit: &str) -> String {
+    let mut s = String::new();
+    if let (Some(iv), Some(inside)) = (&ch.interval, ch.target_in_interval) {
+        s += &format!(
+            " Verified mean {} {unit}, {:.0} % confidence interval {} {unit}: the target lies {} it.",
+            num(ch.verified),
+            100.0 * iv.confidence,
+            interval_text(iv),
+            if inside { "inside" } else { "OUTSIDE" }
+        );
+    }
+    if let Some(p) = &ch.prediction {
+        s += &format!(
+            " The model's {:.0} % prediction interval for the mean of {} run{} there: [{}, {}] {unit}.",
+            100.0 * (1.0 - p.alpha),
+            p.replicates,
+            if p.replicates == 1 { "" } else { "s" },
+            num(p.pi_low),
+            num(p.pi_high)
+        );
+    }
+    s
+}
+
+/// Where the twin's known parameters lie relative to the round's solution set, in words.
+fn twin_text(tw: &TwinLocation, names: &[String], unit: &str, target: f64, tol: f64) -> String {
+    let at = names
+        .iter()
+        .zip(&tw.coded)
+        .map(|(n, c)| format!("{n} = {c:+.3}"))
+        .collect::<Vec<_>>()
+        .join(", ");
+    let mut s = format!(
+        "Twin experiment: the known parameters lie at {at} (coded){}; the model predicts {} {unit} there, {:+.2} % \
+         from the target {} {unit}",
+        if tw.inside_box { "" } else { ", OUTSIDE this box" },
+        num(tw.predicted),
+        100.0 * tw.relative_deviation,
+        num(target)
+    );
+    if !tw.held_elsewhere.is_empty() {
+        s += &format!(
+            "; but {} {} held at the middle level while the known value differs, so this model cannot contain them",
+            tw.held_elsewhere.join(", "),
+            if tw.held_elsewhere.len() == 1 { "is" } else { "are" }
+        );
+    }
+    s += &format!(
+        ". They are {} the solution set (|ŷ − T| ≤ {:.1} % of T inside the box)",
+        if tw.in_solution_set { "IN" } else { "NOT in" },
+        100.0 * tol
+    );
+    if let Some(d) = tw.level_set_distance {
+        s += &format!(", {} (coded) from the level set ŷ = T", num(d));
+    }
+    if let (Some(c), Some(d)) = (&tw.nearest_candidate, tw.nearest_candidate_distance) {
+        s += &format!("; the nearest candidate is {c}, {} away", num(d));
+    }
+    s + "."
 }
 
 /// A chart of the chosen run's `timeseries.csv` (first column time in s; the response column,

@@ -5,6 +5,7 @@
 
 use crate::config::FactorSpec;
 use serde::{Deserialize, Serialize};
+use tilth_doe::{MeanInterval, PredictionInterval};
 
 /// One term of a fitted model.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -80,6 +81,140 @@ pub struct RunResult {
     pub values: Vec<f64>,
     /// The response read from its summary.
     pub response: f64,
+    /// How and when the simulator read the response (its summary's `response` object; absent
+    /// in older summaries).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rest: Option<RestRecord>,
+}
+
+/// How and when a run's response was read: the `response` object of the simulator's
+/// `summary.json` (SPEC §10). Fields the summary lacks are `None`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RestRecord {
+    /// `end`, `final_mean` or `at_rest`.
+    pub rule: String,
+    /// Time of the reading, s.
+    pub read_at_s: Option<f64>,
+    /// Whether the tools had stopped and the loose soil was at rest when the response was read.
+    pub at_rest: bool,
+    /// Since when the soil has been at rest, s.
+    pub rest_since_s: Option<f64>,
+    /// RMS speed of the adhered and airborne soil at the reading, m/s.
+    pub loose_speed_m_s: Option<f64>,
+    /// Change of the adhered mass over the final window, kg.
+    pub adhered_mass_drift_kg: Option<f64>,
+}
+
+/// One line of the noise stage's replicate table: r replicates of every screening run.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct NoiseLine {
+    /// Replicates of every screening run.
+    pub replicates: usize,
+    /// Screening runs in all.
+    pub runs: usize,
+    /// Residual degrees of freedom of the screening analysis.
+    pub df: usize,
+    /// Smallest effect (ȳ₊ − ȳ₋) detected at α with the requested power, response units.
+    pub detectable_effect: f64,
+    /// The same, % of the centre mean.
+    pub detectable_percent: f64,
+    /// Power to detect the stated effect (when one is stated).
+    pub power: Option<f64>,
+}
+
+/// The noise stage: replicate runs at the centre point, the run-to-run standard deviation,
+/// and what the screening can detect with it (see [`tilth_doe::power`]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct NoiseResult {
+    /// The centre-point runs.
+    pub runs: Vec<RunResult>,
+    /// Their mean, response units.
+    pub mean: f64,
+    /// Their standard deviation σ̂ (n − 1), response units.
+    pub std_dev: f64,
+    /// 95 % χ² interval of σ, low end.
+    pub std_dev_low: f64,
+    /// 95 % χ² interval of σ, high end.
+    pub std_dev_high: f64,
+    /// σ̂ / mean × 100.
+    pub cv_percent: f64,
+    /// Degrees of freedom of σ̂ (runs − 1).
+    pub df: usize,
+    /// The screening's α.
+    pub alpha: f64,
+    /// The requested power.
+    pub power: f64,
+    /// Runs of the screening design (one replicate).
+    pub screening_runs: usize,
+    /// Parameters of the screening model (factors + 1).
+    pub params: usize,
+    /// The effect to detect, as a fraction of the centre mean (`noise.detectable_effect`).
+    pub stated_effect: Option<f64>,
+    /// The same in response units.
+    pub stated_effect_abs: Option<f64>,
+    /// Replicates of every screening run, chosen (or as given).
+    pub replicates: usize,
+    /// The cap on replicates.
+    pub max_replicates: usize,
+    /// Whether the screening resolves the stated effect with the requested power at the
+    /// chosen replicates (None when no effect is stated).
+    pub resolved: Option<bool>,
+    /// Power to detect the stated effect at the chosen replicates.
+    pub power_at_choice: Option<f64>,
+    /// Smallest detectable effect at the chosen replicates, response units.
+    pub detectable_at_choice: f64,
+    /// r = 1 … the cap.
+    pub table: Vec<NoiseLine>,
+    /// The finding in words (also in the plan's terms): σ, the detectable effect, the
+    /// replicates chosen, or that the design cannot resolve the stated effect.
+    pub statement: String,
+}
+
+/// The target as the campaign resolved it (SPEC §10): a value, a measured mean with its
+/// uncertainty, or the mean of replicated runs at known parameters (a twin experiment).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TargetResult {
+    /// `value`, `measured` (mean, sd, n), `replicates` (measurements) or `twin`.
+    pub kind: String,
+    /// The target: the value or the mean, response units.
+    pub mean: f64,
+    /// The replicate values (measurements or twin runs).
+    pub values: Vec<f64>,
+    /// Standard deviation of the individual values, when known.
+    pub std_dev: Option<f64>,
+    /// Number of values behind the mean, when known.
+    pub n: Option<usize>,
+    /// Confidence interval of the target mean (the verification's confidence level).
+    pub interval: Option<MeanInterval>,
+    /// Twin: every campaign factor at its known value (those not named at the middle level).
+    pub parameters: Vec<Parameter>,
+    /// Twin: the runs at the known parameters.
+    pub runs: Vec<RunResult>,
+}
+
+/// Where the known parameters of a twin experiment lie relative to a round's solution set
+/// {x in the box : |ŷ(x) − T| ≤ tolerance·|T|}.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TwinLocation {
+    /// The known parameters in the round's coded units (its varied factors).
+    pub coded: Vec<f64>,
+    /// Whether they lie in the round's box.
+    pub inside_box: bool,
+    /// Held factors whose known value is not the value they are held at (the model cannot
+    /// contain the known parameters then).
+    pub held_elsewhere: Vec<String>,
+    /// ŷ at the known parameters (varied factors; held ones where they are held).
+    pub predicted: f64,
+    /// (ŷ − T)/|T|.
+    pub relative_deviation: f64,
+    /// Inside the box, no held factor elsewhere, |ŷ − T| ≤ tolerance·|T|.
+    pub in_solution_set: bool,
+    /// Distance (coded) to the level set ŷ = T ([`tilth_doe::locate`]).
+    pub level_set_distance: Option<f64>,
+    /// The verification candidate nearest them.
+    pub nearest_candidate: Option<String>,
+    /// Its distance, coded units.
+    pub nearest_candidate_distance: Option<f64>,
 }
 
 /// The screening stage.
@@ -103,6 +238,9 @@ pub struct ScreeningResult {
     pub t_limit: Option<f64>,
     /// Factors with p < α, most significant first.
     pub significant: Vec<String>,
+    /// Replicates of every design run (the pure error of the analysis when > 1).
+    #[serde(default = "one")]
+    pub replicates: usize,
     /// Factors carried into the response surface (file order).
     pub surface_factors: Vec<String>,
     /// Why the carried factors differ from the significant ones, if they do.
@@ -149,10 +287,30 @@ pub struct Candidate {
     pub actual: Vec<f64>,
     /// Model prediction there (= the target).
     pub predicted: f64,
-    /// Response of the verification run.
+    /// Response of the verification run (the mean of its replicates).
     pub verified: f64,
     /// |verified − target| / |target|.
     pub relative_error: f64,
+    /// Every verification run of this candidate (the first is `run`).
+    #[serde(default)]
+    pub runs: Vec<String>,
+    /// Their responses.
+    #[serde(default)]
+    pub values: Vec<f64>,
+    /// Confidence interval of the verified mean (from the replicates' own scatter, or from
+    /// the noise stage's σ for a single run).
+    #[serde(default)]
+    pub interval: Option<MeanInterval>,
+    /// Where `interval`'s standard deviation comes from.
+    #[serde(default)]
+    pub interval_source: Option<String>,
+    /// Whether the target lies in `interval`.
+    #[serde(default)]
+    pub target_in_interval: Option<bool>,
+    /// The model's intervals there: confidence of the mean and prediction of the mean of the
+    /// verification runs.
+    #[serde(default)]
+    pub prediction: Option<PredictionInterval>,
 }
 
 /// One response-surface round (0: the campaign's design; 1…: refinements).
@@ -186,6 +344,16 @@ pub struct SurfaceRound {
     pub actual_coefficients: Vec<Coefficient>,
     /// Smallest and largest prediction over the round's box.
     pub reachable: Option<(f64, f64)>,
+    /// Distinct points of the solution set the optimiser found (the candidates were picked
+    /// from them farthest point first).
+    #[serde(default)]
+    pub solutions_found: usize,
+    /// Smallest distance between two candidates, coded units.
+    #[serde(default)]
+    pub candidate_spacing: Option<f64>,
+    /// Twin experiment: where the known parameters lie relative to the solution set.
+    #[serde(default)]
+    pub twin: Option<TwinLocation>,
     /// Verified candidates (empty when the target is unreachable).
     pub candidates: Vec<Candidate>,
 }
@@ -214,10 +382,22 @@ pub struct Chosen {
     pub parameters: Vec<Parameter>,
     /// Model prediction.
     pub predicted: f64,
-    /// Verified response.
+    /// Verified response (the mean of its replicates).
     pub verified: f64,
     /// |verified − target| / |target|.
     pub relative_error: f64,
+    /// The verification runs' responses.
+    #[serde(default)]
+    pub values: Vec<f64>,
+    /// Confidence interval of the verified mean.
+    #[serde(default)]
+    pub interval: Option<MeanInterval>,
+    /// Whether the target lies in it.
+    #[serde(default)]
+    pub target_in_interval: Option<bool>,
+    /// The model's prediction interval of the mean of the verification runs.
+    #[serde(default)]
+    pub prediction: Option<PredictionInterval>,
 }
 
 /// Everything a finished campaign reports (`result.json`).
@@ -246,4 +426,17 @@ pub struct CampaignResult {
     pub within_tolerance: bool,
     /// The conclusion in words, with the next step when the tolerance is not met.
     pub conclusion: String,
+    /// The noise stage, when the campaign has one.
+    #[serde(default)]
+    pub noise: Option<NoiseResult>,
+    /// The target with its uncertainty (and the twin runs).
+    #[serde(default)]
+    pub target_detail: Option<TargetResult>,
+    /// Runs whose response was not read at rest (their summary says `at_rest: false`).
+    #[serde(default)]
+    pub not_at_rest: Vec<String>,
+}
+
+fn one() -> usize {
+    1
 }

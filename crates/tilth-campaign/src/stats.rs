@@ -95,10 +95,21 @@ fn search_options(m: &FittedModel, n: usize, seed: u64) -> OptimizeOptions {
 }
 
 /// Solutions of ŷ(x) = `target` inside the coded box [−1, 1]ᵏ: up to `n` distinct ones from
-/// seeded starts, nearest the centre first (Design-Expert's numerical optimisation).
-pub fn solve_target(m: &FittedModel, target: f64, n: usize, seed: u64) -> Result<Optimization> {
+/// seeded starts, picked farthest point first over the solution set and listed nearest the
+/// centre first (Design-Expert's numerical optimisation), each with the model's intervals for
+/// the mean of `confirmation_runs` runs at level `confidence`.
+pub fn solve_target(
+    m: &FittedModel,
+    target: f64,
+    n: usize,
+    seed: u64,
+    confirmation_runs: usize,
+    confidence: f64,
+) -> Result<Optimization> {
     let mut opts = search_options(m, n, seed);
     opts.min_distance = 0.1;
+    opts.confirmation_runs = confirmation_runs.max(1);
+    opts.interval_alpha = 1.0 - confidence;
     tilth_doe::optimize(m, Goal::Target { value: target }, &opts).map_err(CampaignError::doe(
         "solving the response surface for the target",
     ))

@@ -10,7 +10,7 @@ fn the_paper_campaign_matches_the_paper_scenario() {
     let file = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/campaigns/paper.toml"));
     let cfg = CampaignConfig::load(file).unwrap();
     assert_eq!(cfg.factors.len(), 8);
-    assert_eq!(cfg.target, 3.23205);
+    assert_eq!(cfg.target.fixed_value(), Some(3.23205));
     let dir = std::env::temp_dir().join(format!("tilth-campaign-shipped-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     // Creating the directory checks every path against the base scenario.
@@ -19,8 +19,16 @@ fn the_paper_campaign_matches_the_paper_scenario() {
         toml::from_str(&std::fs::read_to_string(dir.join("base_scenario.toml")).unwrap()).unwrap();
     assert_paper_values(&base, &c.cfg.factors);
     let plan = tilth_campaign::plan::plan_text(&c.cfg, file).unwrap();
+    // The paper's 12 + 17 + 5 runs, and before them the noise stage's 5 centre points; with a
+    // CV of 5 % the screening runs twice to detect 10 % of the centre mean (an independent
+    // check of that count is in tilth-doe's tests/power.rs), and each candidate is verified twice:
+    // 5 + 24 + 17 + 10 = 56.
     assert!(
-        plan.contains("3 factors: 17 runs") && plan.contains("Total runs: 34"),
+        plan.contains("3 factors: 17 runs") && plan.contains("Total runs: 56"),
+        "{plan}"
+    );
+    assert!(
+        plan.contains("Stage 0, noise: 5 runs at the centre point"),
         "{plan}"
     );
 }

@@ -10,7 +10,7 @@
 use crate::fit::FittedModel;
 use serde::Serialize;
 use statrs::distribution::{ContinuousCDF, FisherSnedecor};
-use std::collections::HashMap;
+use std::collections::BTreeMap;
 
 /// One row of the ANOVA table. `None` (JSON `null`) where a value is undefined.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -84,10 +84,11 @@ pub fn partial_ss(m: &FittedModel, j: usize) -> f64 {
     b * b / m.c_diag(j)
 }
 
-/// Pure-error SS and df from groups of runs with identical coded settings (to 1e−9).
+/// Pure-error SS and df from groups of runs with identical coded settings (to 1e−9). The groups
+/// are summed in the order of their settings, so the result does not depend on hashing.
 pub fn pure_error(m: &FittedModel) -> (f64, usize) {
     let k = m.spec.n_factors();
-    let mut groups: HashMap<Vec<i64>, Vec<f64>> = HashMap::new();
+    let mut groups: BTreeMap<Vec<i64>, Vec<f64>> = BTreeMap::new();
     for (x, &y) in m.points.chunks_exact(k).zip(&m.observed) {
         let key: Vec<i64> = x.iter().map(|v| (v * 1e9).round() as i64).collect();
         groups.entry(key).or_default().push(y);

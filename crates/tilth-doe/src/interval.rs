@@ -10,11 +10,11 @@
 
 use crate::error::{DoeError, Result};
 use crate::fit::FittedModel;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use statrs::distribution::{ContinuousCDF, StudentsT};
 
 /// Intervals of the fitted model at one point.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct PredictionInterval {
     /// ŷ₀.
     pub predicted: f64,

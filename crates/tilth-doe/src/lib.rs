@@ -13,6 +13,9 @@
 //!   their limits; the Box-Cox plot and the recommended transform.
 //! - [`reduce`]: backward elimination by p-value (α_out), keeping the model hierarchical.
 //! - [`interval`]: confidence and prediction intervals at a point (confirmation runs).
+//! - [`power`]: power of the effect t tests of a replicated two-level design (noncentral t),
+//!   the smallest detectable effect and the replicates needed for a stated one.
+//! - [`replicate`]: replicated measurements: mean, t interval of the mean, χ² interval of σ.
 //! - [`data`], [`report`]: CSV input (`,`, `;` or tab separated, decimal commas with `;`/tab)
 //!   with errors naming the column and line, atomic writes, text.
 //!
@@ -42,7 +45,9 @@ pub mod fit;
 pub mod interval;
 pub mod model;
 pub mod optimize;
+pub mod power;
 pub mod reduce;
+pub mod replicate;
 pub mod report;
 pub mod units;
 
@@ -57,5 +62,8 @@ pub use factor::Factor;
 pub use fit::FittedModel;
 pub use interval::PredictionInterval;
 pub use model::{ModelKind, ModelSpec, Term};
-pub use optimize::{optimize, Goal, Optimization, OptimizeOptions, Solution};
+pub use optimize::{
+    locate, optimize, Goal, LevelSetLocation, Optimization, OptimizeOptions, Solution,
+};
 pub use reduce::{backward_eliminate, Reduction};
+pub use replicate::MeanInterval;

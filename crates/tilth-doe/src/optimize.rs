@@ -169,6 +169,83 @@ pub struct Optimization {
     pub argmax_coded: Vec<f64>,
     /// Distinct solutions, best first (for target / range goals, closest to the centre first).
     pub solutions: Vec<Solution>,
+    /// How many distinct points of the solution set the starts found (the pool the solutions
+    /// were picked from, farthest point first, for target and range goals).
+    pub found: usize,
+    /// Smallest distance between two solutions, coded units (None for fewer than 2).
+    pub min_spacing: Option<f64>,
+}
+
+/// Where a point lies relative to the level set ŷ = T ([`locate`]).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct LevelSetLocation {
+    /// The point, coded units.
+    pub coded: Vec<f64>,
+    /// ŷ there.
+    pub predicted: f64,
+    /// The point of the level set reached from it by minimal-norm Newton steps on ŷ(x) = T,
+    /// projected on the box: to first order the nearest point of the level set (None when the
+    /// steps do not reach it, e.g. T out of reach).
+    pub nearest: Option<Vec<f64>>,
+    /// Distance to `nearest`, coded units.
+    pub distance: Option<f64>,
+}
+
+/// Locate coded point `x` relative to the level set ŷ = `target` inside the box [lo, hi]
+/// (see [`LevelSetLocation`]).
+pub fn locate(m: &FittedModel, x: &[f64], target: f64, lo: &[f64], hi: &[f64]) -> LevelSetLocation {
+    let k = x.len();
+    let mut p: Vec<f64> = (0..k).map(|i| x[i].clamp(lo[i], hi[i])).collect();
+    let mut grad = vec![0.0; k];
+    let tol = 1e-10 * (1.0 + target.abs());
+    let mut reached = false;
+    for _ in 0..200 {
+        let r = m.predict_coded(&p) - target;
+        if r.abs() < tol {
+            reached = true;
+            break;
+        }
+        m.gradient_coded(&p, &mut grad);
+        // Only the free coordinates (not pinned at a bound the step pushes past) move.
+        for i in 0..k {
+            let step = -r * grad[i];
+            if (p[i] <= lo[i] && step < 0.0) || (p[i] >= hi[i] && step > 0.0) {
+                grad[i] = 0.0;
+            }
+        }
+        let g2: f64 = grad.iter().map(|v| v * v).sum();
+        if g2 == 0.0 {
+            break;
+        }
+        for i in 0..k {
+            p[i] = (p[i] - r * grad[i] / g2).clamp(lo[i], hi[i]);
+        }
+    }
+    let predicted = m.predict_coded(x);
+    let (nearest, distance) = if reached {
+        let d = dist(x, &p);
+        (Some(p), Some(d))
+    } else {
+        (None, None)
+    };
+    LevelSetLocation {
+        coded: x.to_vec(),
+        predicted,
+        nearest,
+        distance,
+    }
+}
+
+/// Smallest pairwise distance among `points` (None for fewer than 2).
+pub fn min_spacing(points: &[Vec<f64>]) -> Option<f64> {
+    let mut best: Option<f64> = None;
+    for (i, a) in points.iter().enumerate() {
+        for b in &points[..i] {
+            let d = dist(a, b);
+            best = Some(best.map_or(d, |x: f64| x.min(d)));
+        }
+    }
+    best
 }
 
 /// Projected-gradient minimisation of `f` (value and gradient) on the box [lo, hi] from `x`.
@@ -401,6 +478,7 @@ pub fn optimize(m: &FittedModel, goal: Goal, opts: &OptimizeOptions) -> Result<O
             .filter(|c| score(c) >= best - 1e-9)
             .collect(),
     };
+    let found = pool.len();
     let mut chosen: Vec<Vec<f64>> = Vec::new();
     if matches!(goal, Goal::Minimize | Goal::Maximize) {
         chosen = pool.into_iter().take(opts.solutions).collect();
@@ -429,6 +507,7 @@ pub fn optimize(m: &FittedModel, goal: Goal, opts: &OptimizeOptions) -> Result<O
         }
         chosen.sort_by(|a, b| dist(a, &centre).total_cmp(&dist(b, &centre)));
     }
+    let spacing = min_spacing(&chosen);
     let solutions = chosen
         .into_iter()
         .map(|x| {
@@ -455,6 +534,8 @@ pub fn optimize(m: &FittedModel, goal: Goal, opts: &OptimizeOptions) -> Result<O
         argmin_coded: xmin,
         argmax_coded: xmax,
         solutions,
+        found,
+        min_spacing: spacing,
     })
 }
 

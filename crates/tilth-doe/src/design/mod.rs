@@ -121,6 +121,27 @@ impl Design {
         self
     }
 
+    /// The whole design `r` times over, in blocks (runs 1…N, then 1…N again, …): every design
+    /// point replicated r times, as true replicates whose scatter is the pure error of the
+    /// analysis ([`crate::anova::pure_error`]). `std_order` repeats the standard order in each
+    /// block. r = 1 (or 0) returns the design unchanged.
+    pub fn replicated(mut self, r: usize) -> Self {
+        if r <= 1 {
+            return self;
+        }
+        let (coded, types, order) = (
+            self.coded.clone(),
+            self.point_types.clone(),
+            self.std_order.clone(),
+        );
+        for _ in 1..r {
+            self.coded.extend_from_slice(&coded);
+            self.point_types.extend_from_slice(&types);
+            self.std_order.extend_from_slice(&order);
+        }
+        self
+    }
+
     /// The same runs in a random order drawn from `seed` (ChaCha8; deterministic across
     /// platforms). `std_order` keeps each run's standard-order index.
     pub fn randomized(mut self, seed: u64) -> Self {
