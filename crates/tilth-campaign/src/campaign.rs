@@ -1,6 +1,10 @@
-//! The campaign driver (SPEC §7, paper §2.3): screening runs → significant factors (the others
-//! held at their middle level) → response-surface runs → quadratic model and ANOVA → candidate
-//! solutions of ŷ = target → verification runs → the chosen set (smallest relative error).
+//! The campaign driver (SPEC §7 and §10, paper §2.3): [noise stage: replicates at the centre
+//! point → σ → the screening's replicates] → [twin target: replicates at the known parameters →
+//! the target and its interval] → screening runs (each design point replicated) → significant
+//! factors (the others held at their middle level) → response-surface runs → quadratic model
+//! and ANOVA (replicates as pure error) → candidate solutions of ŷ = target, spread over the
+//! solution set → verification runs (replicated: mean and interval) → the chosen set (smallest
+//! relative error of the verified mean).
 //!
 //! The campaign directory is the state. [`Campaign::advance`] derives every stage from the
 //! campaign file and the runs' summaries on disk, runs (or submits) what is missing and stops
@@ -11,7 +15,8 @@
 //! command works on it, [`Campaign::lock`]), `runs/<stage>-NNN/` (`scenario.toml`,
 //! `summary.json`, `log.txt`, `status.json`, the simulator's `checkpoint.json`, `run.lock`
 //! while it executes), `state.json`,
-//! `screening.json` and `rsm.json` (tilth-doe analyses), `result.json`, `report.md`,
+//! `noise.json` (the noise stage), `screening.json` and `rsm.json` (tilth-doe analyses),
+//! `result.json`, `report.md`,
 //! `report.html`, `report/*.png`, and `bed/bed.json` (with `bed/log.txt`), the soil bed every
 //! run loads when the campaign shares one ([`Campaign::shared_bed`]).
 

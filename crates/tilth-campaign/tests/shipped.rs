@@ -54,6 +54,27 @@ fn the_reduced_campaign_is_the_paper_campaign_on_the_calibration_scenario() {
     assert_paper_values(&base, &c.cfg.factors);
     let bed = c.shared_bed().unwrap().expect("no factor touches the bed");
     assert!(bed.ends_with("bed/bed.json"));
+    // A twin experiment at the paper's calibrated values, with a noise stage before the
+    // screening and replicated verification.
+    let twin = cfg.target.twin_values(&cfg.factors).expect("a twin target");
+    for (f, v) in cfg.factors.iter().zip(&twin) {
+        let expect = match f.name.as_str() {
+            "C" => 0.09,
+            "E" => 0.81,
+            "G" => 61.55,
+            _ => 0.5 * (f.low + f.high),
+        };
+        assert!((v - expect).abs() < 1e-12, "{}: {v}", f.name);
+    }
+    assert_eq!(cfg.noise.replicates, 5);
+    assert_eq!(cfg.noise.detectable_effect, Some(0.10));
+    assert!(cfg.verification.replicates >= 2);
+    let plan = tilth_campaign::plan::plan_text(&c.cfg, &file).unwrap();
+    eprintln!("{plan}");
+    assert!(
+        plan.contains("Stage 0, noise: 5 runs") && plan.contains("Target: 5 runs"),
+        "{plan}"
+    );
 }
 
 /// Every factor of the base scenario at the paper's calibrated value (C, E, G) or at its middle
