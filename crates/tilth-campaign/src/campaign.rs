@@ -951,7 +951,7 @@ impl Campaign {
                     "The target {} {unit} lies outside the range [{lo:.6}, {hi:.6}] that the fitted model reaches over \
                      the factor ranges; {nearest}. Next step: widen the ranges of the factors (or check the target \
                      and the response key) and run a new campaign.",
-                    crate::report::num(t)
+                    crate::report::target_value_text(Some(&target.kind), t)
                 ));
                 break;
             }
@@ -1492,7 +1492,7 @@ impl Campaign {
             .as_ref()
             .is_some_and(|c| c.relative_error <= self.cfg.tolerance);
         let unit = &self.cfg.response_unit;
-        let tn = crate::report::num(t);
+        let tn = crate::report::target_value_text(Some(&target.kind), t);
         let interval_words = |c: &Chosen| {
             match (&c.interval, c.target_in_interval) {
             (Some(iv), Some(inside)) => format!(

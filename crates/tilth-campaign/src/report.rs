@@ -34,6 +34,15 @@ fn coded(v: f64) -> String {
     }
 }
 
+/// The target as written when the campaign file gives it (every digit), else (a mean of
+/// runs) with 4 significant digits.
+pub fn target_value_text(kind: Option<&str>, t: f64) -> String {
+    match kind {
+        None | Some("value") | Some("measured") => format!("{t}"),
+        _ => num(t),
+    }
+}
+
 fn opt(x: Option<f64>) -> String {
     x.map(num).unwrap_or_default()
 }
@@ -262,7 +271,7 @@ fn target_blocks(r: &CampaignResult, b: &mut Vec<Block>) {
     let n = t.n.map(|n| format!(" of {n} values")).unwrap_or_default();
     let what = match t.kind.as_str() {
         "twin" => format!(
-            "A twin experiment: the target is the mean of {} runs of the base scenario at the known parameters {}              (the others at their middle level)",
+            "A twin experiment: the target is the mean of {} runs of the base scenario at the known parameters {} (the others at their middle level)",
             t.runs.len(),
             t.parameters
                 .iter()
@@ -365,6 +374,7 @@ pub fn build(c: &Campaign, r: &CampaignResult) -> Result<Vec<Block>> {
     std::fs::create_dir_all(&dir).map_err(CampaignError::io(&dir))?;
     let unit = &r.unit;
     let resp = format!("{} ({unit})", r.response);
+    let tv = target_value_text(r.target_detail.as_ref().map(|t| t.kind.as_str()), r.target);
     let mut b = vec![Block::Heading(
         1,
         format!("Calibration campaign `{}`", r.campaign),
@@ -376,7 +386,7 @@ pub fn build(c: &Campaign, r: &CampaignResult) -> Result<Vec<Block>> {
             Some("twin") => "twin-experiment",
             _ => "measured",
         },
-        num(r.target),
+        tv,
         100.0 * r.tolerance,
         r.conclusion
     )));
@@ -631,11 +641,11 @@ pub fn build(c: &Campaign, r: &CampaignResult) -> Result<Vec<Block>> {
             let what = if r.target < lo || r.target > hi {
                 format!(
                     "the target {} {unit} is out of reach, so the point nearest it (the model's {}) was verified",
-                    r.target,
+                    tv,
                     if r.target > hi { "maximum" } else { "minimum" }
                 )
             } else {
-                format!("solutions of ŷ = {} {unit}", r.target)
+                format!("solutions of ŷ = {} {unit}", tv)
             };
             b.push(Block::Para(format!(
                 "The model reaches [{}, {}] {unit} over this box; {what}:",
@@ -763,7 +773,7 @@ pub fn build(c: &Campaign, r: &CampaignResult) -> Result<Vec<Block>> {
                 r.response,
                 num(ch.verified),
                 num(ch.predicted),
-                num(r.target),
+                tv,
                 100.0 * ch.relative_error,
                 if r.within_tolerance { "within" } else { "NOT within" },
                 100.0 * r.tolerance,
