@@ -72,10 +72,11 @@ pub fn check(
     };
     (sim.response)(&cfg.response)
         .map_err(|why| CampaignError::invalid("response", &cfg.response, why))?;
-    if sim.responses_non_negative && !(cfg.target > 0.0) {
+    let target = cfg.target.fixed_value();
+    if sim.responses_non_negative && target.is_some_and(|t| t.is_nan() || t <= 0.0) {
         return Err(CampaignError::invalid(
             "target",
-            cfg.target,
+            cfg.target.describe(),
             format!(
                 "a number > 0: the response `{}` is never negative",
                 cfg.response
