@@ -18,11 +18,14 @@ use crate::patch;
 use crate::stats;
 use std::path::Path;
 
+/// A scenario check: (TOML text, origin) → its warnings, or why a run of it would be refused.
+pub type ScenarioCheck<'a> = &'a dyn Fn(&str, &str) -> std::result::Result<Vec<String>, String>;
+
 /// The simulator's checks.
 pub struct Simulator<'a> {
     /// Check one scenario (TOML text; `origin` names it in messages): `Err(message)` when a run
     /// of it would be refused, else its warnings.
-    pub check_scenario: &'a dyn Fn(&str, &str) -> std::result::Result<Vec<String>, String>,
+    pub check_scenario: ScenarioCheck<'a>,
     /// Whether `key` is a response the simulator's summary has: `Err(words)` naming the keys
     /// it has when not.
     pub response: &'a dyn Fn(&str) -> std::result::Result<(), String>,

@@ -518,7 +518,7 @@ fn check_particles(s: &Scenario, f: &mut Found) {
     }
     // overlaps: a grid of cells of the largest diameter
     let r_max = all.iter().map(|p| p.radius).fold(0.0, f64::max);
-    if !(r_max > 0.0) {
+    if r_max.is_nan() || r_max <= 0.0 {
         return;
     }
     let cell = 2.0 * r_max;
@@ -648,7 +648,7 @@ pub fn tiller_triangles(p: &tilth_geom::RotaryTillerParams) -> Result<f64, Strin
 /// `Some(words)` when `bytes` cannot fit in a machine of `total` bytes.
 pub fn too_big(bytes: f64, total: Option<f64>) -> Option<String> {
     let limit = total.unwrap_or(1e12);
-    (!(bytes <= limit)).then(|| {
+    (bytes.is_nan() || bytes > limit).then(|| {
         format!(
             "≈ {} of memory, more than {} {}",
             bytes_text(bytes),
@@ -762,7 +762,7 @@ fn estimate<'a>(s: &'a Scenario, tool_triangles: f64, f: &mut Found) -> Estimate
         e.relax_steps = (s.time.relax_time / (0.05 * rayleigh).min(e.dt_s)).ceil();
     }
     let all_steps = e.steps + e.relax_steps;
-    if !(all_steps <= MAX_STEPS) {
+    if all_steps.is_nan() || all_steps > MAX_STEPS {
         let m = &s.materials[material];
         f.error(
             format!("materials.{material}.shear_modulus"),

@@ -46,7 +46,7 @@ pub fn check(
         if let Some((row, c)) = coded
             .iter()
             .enumerate()
-            .find(|(_, c)| !(c.abs() <= alpha * (1.0 + 1e-9)))
+            .find(|(_, c)| c.is_nan() || c.abs() > alpha * (1.0 + 1e-9))
         {
             let hint = match units {
                 Units::Coded => {
