@@ -69,10 +69,11 @@ enum BedCommand {
     },
 }
 
-/// A scenario from a path or a shipped name.
+/// A scenario from a path or a shipped name (a file of that name wins; a directory of that
+/// name, e.g. a run directory called `paper`, does not hide the shipped scenario).
 pub fn load_scenario(arg: &str) -> anyhow::Result<Scenario> {
     let path = std::path::Path::new(arg);
-    if path.exists() {
+    if path.is_file() || (path.exists() && shipped(arg).is_none()) {
         return crate::scenario_cli::load(path);
     }
     match shipped(arg) {

@@ -81,6 +81,24 @@ fn scenario_check_takes_a_shipped_name() {
     assert!(out.contains("estimate:"), "{out}");
 }
 
+/// A directory named like a shipped scenario (e.g. a run directory `out/paper`'s parent holding
+/// `paper/`) does not hide it: found running `tilth bench --case paper-cut` from `/work/runs`.
+#[test]
+fn a_directory_named_like_a_shipped_scenario_does_not_hide_it() {
+    let d = tmp("name-shadow");
+    std::fs::create_dir_all(d.join("tiny")).unwrap();
+    let out = ok(&tilth(&d, &["scenario", "check", "tiny"]));
+    assert!(out.contains("valid scenario \"tiny\""), "{out}");
+    // a file of that name still wins
+    std::fs::write(
+        d.join("mine.toml"),
+        shipped("tiny").replace("name = \"tiny\"", "name = \"mine\""),
+    )
+    .unwrap();
+    let out = ok(&tilth(&d, &["scenario", "check", "mine.toml"]));
+    assert!(out.contains("valid scenario \"mine\""), "{out}");
+}
+
 /// R = 10 µm in a 1 m bin: ≈ 3·10¹³ particles. Refused by `scenario check`, `run` and `bed
 /// make` from arithmetic alone, before any directory or file is made.
 #[test]
