@@ -10,6 +10,9 @@
 //!   = rᵢ·√((n − p − 1)/(n − p − rᵢ²)), distributed t(n − p − 1) for a run that fits;
 //! - Cook's distance Dᵢ = rᵢ²·hᵢ / (p·(1 − hᵢ))                                     (Cook 1977)
 //! - DFFITSᵢ = tᵢ·√(hᵢ/(1 − hᵢ))                                                    (BKW 1980)
+//! - DFBETASⱼ,ᵢ = (bⱼ − bⱼ₍ᵢ₎) / (s₍ᵢ₎·√Cⱼⱼ), C = (XᵀX)⁻¹, the change of coefficient j when
+//!   run i is left out, in standard errors; by the deletion formula
+//!   b − b₍ᵢ₎ = C·xᵢ·eᵢ/(1 − hᵢ), so no refit is needed                            (BKW 1980)
 //!
 //! Limits drawn on the plots (a run beyond the first two is flagged in the report):
 //! - externally studentized residuals: ±t(1 − α/(2n), n − p − 1), the Bonferroni-corrected
@@ -18,6 +21,7 @@
 //!   coefficient vector beyond the 50 % confidence ellipsoid);
 //! - leverage: 2p/n, twice the average leverage (Design-Expert);
 //! - DFFITS: ±2√(p/n) (Belsley, Kuh & Welsch).
+//! - DFBETAS: ±2/√n (Belsley, Kuh & Welsch).
 
 use crate::fit::FittedModel;
 use serde::Serialize;
@@ -53,6 +57,9 @@ pub struct RunDiagnostic {
     pub cooks_distance: Option<f64>,
     /// DFFITSᵢ = tᵢ√(hᵢ/(1 − hᵢ)).
     pub dffits: Option<f64>,
+    /// DFBETASⱼ,ᵢ for each coefficient j (intercept first, then the model's terms, as
+    /// [`Diagnostics::coefficients`] names them): (bⱼ − bⱼ₍ᵢ₎)/(s₍ᵢ₎√Cⱼⱼ).
+    pub dfbetas: Option<Vec<f64>>,
     /// True when the run lies beyond the outlier-t limits or the Cook's distance limit (high
     /// leverage or DFFITS alone do not flag a run: in small response-surface designs every
     /// edge point has a large leverage, and DFFITS follows it).
@@ -70,11 +77,16 @@ pub struct DiagnosticLimits {
     pub leverage: f64,
     /// ± this on DFFITS: 2√(p/n).
     pub dffits: f64,
+    /// ± this on DFBETAS: 2/√n.
+    pub dfbetas: f64,
 }
 
 /// Diagnostics of every run of a fit, in data order.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Diagnostics {
+    /// The coefficients that [`RunDiagnostic::dfbetas`] lists, in its order: `intercept`,
+    /// then the model's terms.
+    pub coefficients: Vec<String>,
     /// One entry per run.
     pub runs: Vec<RunDiagnostic>,
     /// Limit lines.
@@ -96,6 +108,9 @@ pub fn diagnostics(m: &FittedModel) -> Diagnostics {
     let df = m.df_residual;
     let mse = m.mse();
     let s = mse.sqrt();
+    let spec = &m.spec;
+    let k = spec.n_factors();
+    let mut row = vec![0.0; p];
     let runs = (0..n)
         .map(|i| {
             let e = m.residuals[i];
@@ -110,6 +125,20 @@ pub fn diagnostics(m: &FittedModel) -> Diagnostics {
             });
             let d = r.map(|r| r * r * h / (p as f64 * one_h));
             let dffits = t.map(|t| t * (h / one_h).sqrt());
+            // s₍ᵢ₎ = eᵢ/(tᵢ√(1 − hᵢ)) when tᵢ ≠ 0; from the deleted variance otherwise.
+            let s_del = t.map(|_| {
+                let v = (df as f64 * mse - e * e / one_h) / (df as f64 - 1.0);
+                v.max(0.0).sqrt()
+            });
+            let dfbetas = s_del.filter(|&sd| sd > 0.0).map(|sd| {
+                spec.row_into(&m.points[i * k..(i + 1) * k], &mut row);
+                (0..p)
+                    .map(|j| {
+                        let c_x: f64 = (0..p).map(|l| m.xtx_inv[j * p + l] * row[l]).sum();
+                        c_x * e / one_h / (sd * m.xtx_inv[j * p + j].sqrt())
+                    })
+                    .collect()
+            });
             RunDiagnostic {
                 run_order: i + 1,
                 std_order: i + 1,
@@ -121,6 +150,7 @@ pub fn diagnostics(m: &FittedModel) -> Diagnostics {
                 externally_studentized_residual: t,
                 cooks_distance: d,
                 dffits,
+                dfbetas,
                 flagged: false,
             }
         })
@@ -135,8 +165,16 @@ pub fn diagnostics(m: &FittedModel) -> Diagnostics {
             .filter(|v| v.is_finite()),
         leverage: 2.0 * p as f64 / n as f64,
         dffits: 2.0 * (p as f64 / n as f64).sqrt(),
+        dfbetas: 2.0 / (n as f64).sqrt(),
     };
-    let mut d = Diagnostics { runs, limits };
+    let coefficients = std::iter::once("intercept".to_string())
+        .chain(spec.terms.iter().map(|t| t.name.clone()))
+        .collect();
+    let mut d = Diagnostics {
+        coefficients,
+        runs,
+        limits,
+    };
     d.flag();
     d
 }

@@ -152,12 +152,31 @@ pub fn diagnostics_text(d: &crate::diagnostics::Diagnostics) -> String {
     let l = &d.limits;
     let _ = writeln!(
         s,
-        "Limits: ext. studentized ±{}, Cook's D {}, leverage {:.3} (2p/n), DFFITS ±{:.3}",
+        "Limits: ext. studentized ±{}, Cook's D {}, leverage {:.3} (2p/n), DFFITS ±{:.3}, \
+         DFBETAS ±{:.3} (2/√n)",
         o(l.externally_studentized),
         o(l.cooks_distance),
         l.leverage,
-        l.dffits
+        l.dffits,
+        l.dfbetas
     );
+    // DFBETAS: per run, the coefficients it moves past the limit (the full table is in JSON).
+    let mut past = Vec::new();
+    for r in &d.runs {
+        let Some(b) = &r.dfbetas else { continue };
+        let over: Vec<String> = b
+            .iter()
+            .zip(&d.coefficients)
+            .filter(|(v, _)| v.abs() > l.dfbetas)
+            .map(|(v, c)| format!("{c} {v:+.2}"))
+            .collect();
+        if !over.is_empty() {
+            past.push(format!("run {}: {}", r.run_order, over.join(", ")));
+        }
+    }
+    if !past.is_empty() {
+        let _ = writeln!(s, "DFBETAS beyond ±{:.3}: {}", l.dfbetas, past.join("; "));
+    }
     let flagged = d.flagged_runs();
     if !flagged.is_empty() {
         let list: Vec<String> = flagged.iter().map(|r| r.to_string()).collect();

@@ -69,6 +69,8 @@ fn studentized_residuals_and_cooks_distance_match_the_hat_matrix_and_deletion() 
     let yhat = &h * &y;
     let trace: f64 = (0..n).map(|i| h[(i, i)]).sum();
     assert!((trace - p as f64).abs() < 1e-9);
+    let c = (x.transpose() * &x).try_inverse().unwrap();
+    let (b, _) = ols(&x, &y);
     for i in 0..n {
         let run = &d.runs[i];
         let hi = h[(i, i)];
@@ -101,8 +103,37 @@ fn studentized_residuals_and_cooks_distance_match_the_hat_matrix_and_deletion() 
         // DFFITS = (ŷᵢ − ŷᵢ₍ᵢ₎)/(s₍ᵢ₎√hᵢ).
         let dffits = (yhat[i] - (x.row(i) * &bd)[0]) / (s2_del * hi).sqrt();
         assert!((run.dffits.unwrap() - dffits).abs() < 1e-7 * dffits.abs().max(1.0));
+        // DFBETAS by its definition: the refit's change of each coefficient over
+        // s₍ᵢ₎√Cⱼⱼ, C = (XᵀX)⁻¹ of the full design.
+        let got = run.dfbetas.as_ref().unwrap();
+        assert_eq!(got.len(), p);
+        for j in 0..p {
+            let want = (b[j] - bd[j]) / (s2_del * c[(j, j)]).sqrt();
+            assert!(
+                (got[j] - want).abs() < 1e-7 * want.abs().max(1.0),
+                "run {i}, coefficient {j}: DFBETAS {} vs {want}",
+                got[j]
+            );
+        }
         assert_eq!(run.std_order, i + 1);
     }
+    assert_eq!(d.coefficients[0], "intercept");
+    assert_eq!(d.coefficients.len(), p);
+    assert!((d.limits.dfbetas - 2.0 / (n as f64).sqrt()).abs() < 1e-12);
+    // In the JSON of the analysis: one DFBETAS array of p values per run, and the limit.
+    let json = serde_json::to_value(&a).unwrap();
+    let runs = json["diagnostics"]["runs"].as_array().unwrap();
+    assert_eq!(runs.len(), n);
+    for (r, want) in runs.iter().zip(&d.runs) {
+        let got: Vec<f64> = r["dfbetas"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_f64().unwrap())
+            .collect();
+        assert_eq!(&got, want.dfbetas.as_ref().unwrap());
+    }
+    assert_eq!(json["diagnostics"]["coefficients"][3], "G");
     // Limits: 2p/n, and the outlier t limit t(1 − 0.05/(2n), n − p − 1).
     assert!((d.limits.leverage - 20.0 / 17.0).abs() < 1e-12);
     let t = StudentsT::new(0.0, 1.0, (n - p - 1) as f64)
