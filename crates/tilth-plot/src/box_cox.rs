@@ -91,21 +91,14 @@ impl Figure for BoxCoxChart {
         ];
         let area = style::legend_strip(&area, &entries)?;
         let (l0, l1) = (self.lambda[0], *self.lambda.last().unwrap());
-        let (lo, hi) = self
-            .ln_residual_ss
-            .iter()
-            .chain(std::iter::once(&self.ln_ss_limit))
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
-                (a.min(v), b.max(v))
-            });
+        let (lo, hi) = style::extent(
+            self.ln_residual_ss
+                .iter()
+                .chain(std::iter::once(&self.ln_ss_limit)),
+        );
         let pad = 0.06 * (hi - lo).max(1e-9);
         let (y0, y1) = (lo - pad, hi + pad);
-        let mut chart = ChartBuilder::on(&area)
-            .margin(14)
-            .margin_right(30)
-            .x_label_area_size((LABEL_PX * 1.8 + TICK_PX * 1.6) as u32)
-            .y_label_area_size(90)
-            .build_cartesian_2d(l0..l1, y0..y1)?;
+        let mut chart = style::xy_chart(&area, (l0, l1), (y0, y1))?;
         chart
             .configure_mesh()
             .x_desc("Lambda (λ)")

@@ -25,6 +25,32 @@ const VIRIDIS9: [[u8; 3]; 9] = [
     [0xFD, 0xE7, 0x25],
 ];
 
+/// Eight colours for categories (parts of a tool, kinds of things), distinguishable also
+/// with the common colour-vision deficiencies: Okabe & Ito's palette (*Color Universal
+/// Design*, 2008) without its black, in its published order, grey last.
+pub const CATEGORY_PALETTE: [[u8; 3]; 8] = [
+    [0xE6, 0x9F, 0x00], // orange
+    [0x56, 0xB4, 0xE9], // sky blue
+    [0x00, 0x9E, 0x73], // bluish green
+    [0xF0, 0xE4, 0x42], // yellow
+    [0x00, 0x72, 0xB2], // blue
+    [0xD5, 0x5E, 0x00], // vermillion
+    [0xCC, 0x79, 0xA7], // reddish purple
+    [0x99, 0x99, 0x99], // grey
+];
+
+/// Colour of category `k` ([`CATEGORY_PALETTE`], cycling).
+pub fn category_color(k: usize) -> [u8; 3] {
+    CATEGORY_PALETTE[k % CATEGORY_PALETTE.len()]
+}
+
+/// `rgb` moved a fraction `f` ∈ [0, 1] of the way towards white (a lighter tint of one
+/// category, for a sub-category such as a highlighted region of a part).
+pub fn tint(rgb: [u8; 3], f: f64) -> [u8; 3] {
+    let f = f.clamp(0.0, 1.0);
+    rgb.map(|c| (c as f64 + f * (255.0 - c as f64)).round() as u8)
+}
+
 /// Hue (degrees) of [`ColorMap::Rainbow`] at t = 0.
 pub const RAINBOW_HUE_LOW_DEG: f64 = 270.0;
 
@@ -157,6 +183,20 @@ mod tests {
             let b = relative_luminance(ColorMap::Viridis.rgb((k + 1) as f64 / 8.0));
             assert!(b > a, "anchor {k}: {a} → {b}");
         }
+    }
+
+    #[test]
+    fn category_colours_are_distinct_and_cycle() {
+        for a in 0..CATEGORY_PALETTE.len() {
+            for b in 0..a {
+                let (p, q) = (category_color(a), category_color(b));
+                let d: i32 = (0..3).map(|k| (p[k] as i32 - q[k] as i32).abs()).sum();
+                assert!(d > 60, "categories {a} and {b}: {p:?} vs {q:?}");
+            }
+        }
+        assert_eq!(category_color(8), category_color(0));
+        assert_eq!(tint([0, 100, 255], 0.5), [128, 178, 255]);
+        assert_eq!(tint([10, 20, 30], 0.0), [10, 20, 30]);
     }
 
     #[test]

@@ -25,15 +25,17 @@ pub enum Levels {
     Values(Vec<f64>),
 }
 
-/// The data of a contour plot.
-pub struct ContourPlot<'a> {
+/// A response z = f(x, y) over a rectangle with the names of its axes: what a contour plot
+/// ([`ContourPlot`]) and a 3-D surface plot ([`crate::SurfacePlot`]) show.
+#[derive(Clone)]
+pub struct Response2d<'a> {
     /// Title above the chart.
     pub title: String,
     /// x axis name with unit, e.g. `"Rolling friction p-p (-)"`.
     pub x_label: String,
     /// y axis name with unit.
     pub y_label: String,
-    /// The response's name with unit, shown on the colour bar, e.g. `"Adhered mass (kg)"`.
+    /// The response's name with unit (colour bar, vertical axis), e.g. `"Adhered mass (kg)"`.
     pub z_label: String,
     /// x range (lo, hi), lo < hi, in the unit of `x_label`.
     pub x_range: (f64, f64),
@@ -41,6 +43,35 @@ pub struct ContourPlot<'a> {
     pub y_range: (f64, f64),
     /// The surface z = f(x, y); must be finite over the whole rectangle.
     pub f: &'a dyn Fn(f64, f64) -> f64,
+}
+
+impl Response2d<'_> {
+    /// Checks both ranges.
+    pub(crate) fn validate(&self) -> Result<(), PlotError> {
+        validate::range("x_range", self.x_range)?;
+        validate::range("y_range", self.y_range)
+    }
+
+    /// The error for a value `v` of f at (x, y) that is not finite.
+    pub(crate) fn not_finite(x: f64, y: f64, v: f64) -> PlotError {
+        PlotError::invalid(
+            format!("f({x}, {y})"),
+            v,
+            "a finite value everywhere in x_range × y_range",
+        )
+    }
+
+    /// Whether (x, y) lies in the rectangle (edges included).
+    pub(crate) fn contains(&self, x: f64, y: f64) -> bool {
+        let (a, b) = (self.x_range, self.y_range);
+        x >= a.0 && x <= a.1 && y >= b.0 && y <= b.1
+    }
+}
+
+/// The data of a contour plot.
+pub struct ContourPlot<'a> {
+    /// The response, its rectangle and the names.
+    pub response: Response2d<'a>,
     /// Contour levels.
     pub levels: Levels,
     /// Grid nodes per axis used to sample f (3..=1001).
@@ -69,13 +100,15 @@ impl<'a> ContourPlot<'a> {
         f: &'a dyn Fn(f64, f64) -> f64,
     ) -> Self {
         ContourPlot {
-            title: title.into(),
-            x_label: x_label.into(),
-            y_label: y_label.into(),
-            z_label: z_label.into(),
-            x_range,
-            y_range,
-            f,
+            response: Response2d {
+                title: title.into(),
+                x_label: x_label.into(),
+                y_label: y_label.into(),
+                z_label: z_label.into(),
+                x_range,
+                y_range,
+                f,
+            },
             levels: Levels::Count(10),
             resolution: 101,
             design_points: Vec::new(),
@@ -87,8 +120,7 @@ impl<'a> ContourPlot<'a> {
 
     fn validate(&self) -> Result<(), PlotError> {
         validate::size(self.size)?;
-        validate::range("x_range", self.x_range)?;
-        validate::range("y_range", self.y_range)?;
+        self.response.validate()?;
         if !(3..=1001).contains(&self.resolution) {
             return Err(PlotError::invalid(
                 "resolution",
@@ -125,13 +157,13 @@ impl<'a> ContourPlot<'a> {
     /// Samples f on the grid; an error names the first point where f is not finite.
     pub fn sample(&self) -> Result<Grid, PlotError> {
         let n = self.resolution;
-        let g = Grid::sample(self.x_range, self.y_range, n, n, self.f);
+        let r = &self.response;
+        let g = Grid::sample(r.x_range, r.y_range, n, n, r.f);
         if let Some(k) = g.values.iter().position(|v| !v.is_finite()) {
-            let (x, y) = (g.x_at(k % n), g.y_at(k / n));
-            return Err(PlotError::invalid(
-                format!("f({x}, {y})"),
+            return Err(Response2d::not_finite(
+                g.x_at(k % n),
+                g.y_at(k / n),
                 g.values[k],
-                "a finite value everywhere in x_range × y_range",
             ));
         }
         Ok(g)
@@ -209,12 +241,13 @@ const COLORBAR_W: u32 = 150;
 impl Figure for Prepared<'_, '_> {
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), PlotError> {
         let p = self.plot;
+        let r = &p.response;
         let g = &self.grid;
-        let area = style::title_band(root, &p.title)?;
+        let area = style::title_band(root, &r.title)?;
         let (w, _) = area.dim_in_pixel();
         let (main, _) = area.split_horizontally(w.saturating_sub(COLORBAR_W));
-        let (x0, x1) = p.x_range;
-        let (y0, y1) = p.y_range;
+        let (x0, x1) = r.x_range;
+        let (y0, y1) = r.y_range;
         let mut chart = ChartBuilder::on(&main)
             .margin(14)
             .margin_right(20)
@@ -241,8 +274,8 @@ impl Figure for Prepared<'_, '_> {
         chart
             .configure_mesh()
             .disable_mesh()
-            .x_desc(p.x_label.as_str())
-            .y_desc(p.y_label.as_str())
+            .x_desc(r.x_label.as_str())
+            .y_desc(r.y_label.as_str())
             .axis_desc_style(font::text(LABEL_PX))
             .label_style(font::text(TICK_PX))
             .x_label_formatter(&|v| style::format_value(*v, 4))
@@ -286,7 +319,7 @@ impl Figure for Prepared<'_, '_> {
                 root.draw_text(&text, &label_style, at)?;
             }
         }
-        let inside = |q: &&(f64, f64)| q.0 >= x0 && q.0 <= x1 && q.1 >= y0 && q.1 <= y1;
+        let inside = |q: &&(f64, f64)| r.contains(q.0, q.1);
         let shown: Vec<(f64, f64)> = p.design_points.iter().filter(inside).copied().collect();
         if !shown.is_empty() {
             chart
@@ -349,7 +382,7 @@ impl Figure for Prepared<'_, '_> {
             (left, yr.start as u32),
             (rw.saturating_sub(left), (yr.end - yr.start) as u32),
         );
-        style::colorbar(&bar_area, z, &p.z_label, p.colormap, BarFill::Bands(&edges))?;
+        style::colorbar(&bar_area, z, &r.z_label, p.colormap, BarFill::Bands(&edges))?;
         Ok(())
     }
 }
@@ -428,7 +461,7 @@ mod tests {
         assert!(e.contains("f(0") && e.contains("inf"), "{e}");
         let mut c = ContourPlot::new("t", "x", "y", "z", (1.0, 1.0), (0.0, 1.0), &f);
         assert!(c.validate().unwrap_err().to_string().contains("x_range"));
-        c.x_range = (1.0, 2.0);
+        c.response.x_range = (1.0, 2.0);
         c.resolution = 2;
         assert!(c.validate().unwrap_err().to_string().contains("resolution"));
     }

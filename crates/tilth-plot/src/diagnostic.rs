@@ -117,15 +117,9 @@ impl DiagnosticChart {
 
     /// The y range drawn: every point, every limit and 0, padded by 8 %.
     pub fn y_range(&self) -> (f64, f64) {
-        let (lo, hi) = self
-            .y
-            .iter()
-            .copied()
-            .chain(self.limits.iter().map(|l| l.value))
-            .chain(std::iter::once(0.0))
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
-                (a.min(v), b.max(v))
-            });
+        let zero = [0.0];
+        let limits = self.limits.iter().map(|l| &l.value);
+        let (lo, hi) = style::extent(self.y.iter().chain(limits).chain(&zero));
         let pad = 0.08 * (hi - lo).max(1e-12);
         (lo - if lo < 0.0 { pad } else { 0.0 }, hi + pad)
     }
@@ -160,12 +154,7 @@ impl Figure for DiagnosticChart {
             }
         }
         let area = style::legend_strip(&area, &entries)?;
-        let (xmin, xmax) = self
-            .x
-            .iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
-                (a.min(v), b.max(v))
-            });
+        let (xmin, xmax) = style::extent(&self.x);
         let xpad = if self.integer_x {
             0.7
         } else {
@@ -173,12 +162,7 @@ impl Figure for DiagnosticChart {
         };
         let (x0, x1) = (xmin - xpad, xmax + xpad);
         let (y0, y1) = self.y_range();
-        let mut chart = ChartBuilder::on(&area)
-            .margin(14)
-            .margin_right(30)
-            .x_label_area_size((LABEL_PX * 1.8 + TICK_PX * 1.6) as u32)
-            .y_label_area_size(90)
-            .build_cartesian_2d(x0..x1, y0..y1)?;
+        let mut chart = style::xy_chart(&area, (x0, x1), (y0, y1))?;
         let n_int = (xmax - xmin).round() as usize + 1;
         let x_fmt = |v: &f64| {
             if self.integer_x {

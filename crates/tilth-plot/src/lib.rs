@@ -18,6 +18,7 @@
 //! | time series | [`time_series`] | Fig. 10 |
 //! | bar chart | [`bar_chart`] | Fig. 9 |
 //! | particle side view | [`particle_side_view`] | Fig. 8 |
+//! | animated GIF of pictures | [`animated_gif_from_pngs`], [`GifAnimation`] | — |
 //!
 //! All lengths in the particle picture are metres; every other axis carries the unit the
 //! caller writes into its label.
@@ -40,6 +41,7 @@ mod raster;
 mod style;
 mod validate;
 
+mod animation;
 mod bar;
 mod box_cox;
 pub mod colormap;
@@ -53,10 +55,13 @@ mod side_view;
 mod surface;
 mod time_series;
 
+pub use animation::{animated_gif_from_pngs, GifAnimation};
 pub use bar::{bar_chart, BarChart, BarGroup};
 pub use box_cox::{box_cox_chart, BoxCoxChart};
-pub use colormap::ColorMap;
-pub use contour::{nice_levels, nice_step, response_surface_contour, ContourPlot, Levels};
+pub use colormap::{category_color, tint, ColorMap, CATEGORY_PALETTE};
+pub use contour::{
+    nice_levels, nice_step, response_surface_contour, ContourPlot, Levels, Response2d,
+};
 pub use diagnostic::{diagnostic_chart, DiagnosticChart, LimitLine, FLAG_COLOR};
 pub use error::PlotError;
 pub use font::{register_fonts, FONT_FAMILY};
@@ -70,7 +75,9 @@ pub use probability::{
     ReferenceLine,
 };
 pub use raster::Canvas;
-pub use side_view::{particle_side_view, project_to_xz, SideView, ToolLayer, ViewFrom, WorldBox};
+pub use side_view::{
+    particle_side_view, project_to_xz, Categories, SideView, ToolLayer, ViewFrom, WorldBox,
+};
 pub use style::DEFAULT_SIZE;
 pub use surface::{response_surface_3d, SurfacePlot};
 pub use time_series::{time_series, Series, TimeSeriesChart};

@@ -69,13 +69,7 @@ impl PredictedVsActual {
     /// The common axis range: all values, padded by 5 % of their span (by half the
     /// magnitude, at least 0.5, when every value is equal).
     pub fn axis_range(&self) -> (f64, f64) {
-        let (lo, hi) = self
-            .actual
-            .iter()
-            .chain(&self.predicted)
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
-                (a.min(v), b.max(v))
-            });
+        let (lo, hi) = style::extent(self.actual.iter().chain(&self.predicted));
         let span = hi - lo;
         let pad = if span > 0.0 {
             0.05 * span
@@ -107,12 +101,7 @@ impl Figure for PredictedVsActual {
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), PlotError> {
         let area = style::title_band(root, &self.title)?;
         let (lo, hi) = self.axis_range();
-        let mut chart = ChartBuilder::on(&area)
-            .margin(14)
-            .margin_right(30)
-            .x_label_area_size((LABEL_PX * 1.8 + TICK_PX * 1.6) as u32)
-            .y_label_area_size(90)
-            .build_cartesian_2d(lo..hi, lo..hi)?;
+        let mut chart = style::xy_chart(&area, (lo, hi), (lo, hi))?;
         chart
             .configure_mesh()
             .x_desc(self.axis_name("Actual"))

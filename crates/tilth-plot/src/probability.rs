@@ -280,11 +280,7 @@ impl Figure for ProbabilityPlot {
             ));
         }
         let area = style::legend_strip(&area, &entries)?;
-        let (vmin, vmax) = pts
-            .iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), q| {
-                (a.min(q.value), b.max(q.value))
-            });
+        let (vmin, vmax) = style::extent(pts.iter().map(|q| &q.value));
         let span = (vmax - vmin).max(1e-12 * vmax.abs().max(1.0));
         let (x0, x1) = match self.scale {
             ProbabilityScale::Normal => (vmin - 0.08 * span, vmax + 0.12 * span),
@@ -296,12 +292,7 @@ impl Figure for ProbabilityPlot {
         let zhi = zs[zs.len() - 1].max(tick_z(self.scale, 99.0));
         let (y0, y1) = (zlo - 0.15, zhi + 0.15);
         let scale = self.scale;
-        let mut chart = ChartBuilder::on(&area)
-            .margin(14)
-            .margin_right(30)
-            .x_label_area_size((LABEL_PX * 1.8 + TICK_PX * 1.6) as u32)
-            .y_label_area_size(90)
-            .build_cartesian_2d(x0..x1, y0..y1)?;
+        let mut chart = style::xy_chart(&area, (x0, x1), (y0, y1))?;
         let y_desc = match scale {
             ProbabilityScale::Normal => "Normal % probability",
             ProbabilityScale::HalfNormal => "Half-normal % probability",

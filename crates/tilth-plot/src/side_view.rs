@@ -1,7 +1,8 @@
 //! Side view of the particles: centres projected on the x–z plane (the paper's Fig. 8),
 //! each drawn as a disc of its radius, coloured by a scalar (height z by default) on an
-//! EDEM-like rainbow, with the tool's projected triangles as grey polygons, a colour bar
-//! and axes in metres.
+//! EDEM-like rainbow with a colour bar, or by category ([`Categories`]: a categorical
+//! palette and a legend naming each category), with the tool's projected triangles as
+//! polygons (grey, or coloured by part with a legend), and axes in metres.
 //!
 //! Speed: the discs go straight into an RGB buffer ([`Canvas`]) in painter's order
 //! (sorted by the out-of-plane coordinate y, far first, so near particles cover far ones);
@@ -47,6 +48,36 @@ pub struct WorldBox {
     pub z: (f64, f64),
 }
 
+/// A categorical colouring: one category per item (particle or tool triangle), and a
+/// legend entry (name, colour) per category, listed right of the picture.
+#[derive(Debug, Clone)]
+pub struct Categories<'a> {
+    /// Legend heading (e.g. "Tool parts").
+    pub title: String,
+    /// Category of each item, `< entries.len()`.
+    pub index: &'a [usize],
+    /// Name and RGB colour of each category, in legend order.
+    pub entries: Vec<(String, [u8; 3])>,
+}
+
+impl Categories<'_> {
+    fn color(&self, item: usize) -> [u8; 3] {
+        self.entries[self.index[item]].1
+    }
+
+    fn validate(&self, what: &str, n: usize) -> Result<(), PlotError> {
+        validate::same_len(&format!("{what}.index"), self.index.len(), "items", n)?;
+        if let Some(i) = self.index.iter().position(|&k| k >= self.entries.len()) {
+            return Err(PlotError::invalid(
+                format!("{what}.index[{i}]"),
+                self.index[i],
+                format!("a category < {} (the legend's entries)", self.entries.len()),
+            ));
+        }
+        Ok(())
+    }
+}
+
 /// The data of a particle side view. Per-particle slices all have the same length.
 #[derive(Debug, Clone)]
 pub struct SideView<'a> {
@@ -68,12 +99,16 @@ pub struct SideView<'a> {
     pub color_range: Option<(f64, f64)>,
     /// Colour map (default: EDEM rainbow, purple = low → red = high).
     pub colormap: ColorMap,
+    /// Colour particles by category instead of by the scalar (no colour bar; a legend).
+    pub particle_categories: Option<Categories<'a>>,
     /// Tool outline as triangles already projected to (x, z) (m).
     pub tool_triangles: &'a [[(f64, f64); 3]],
     /// Tool over or under the particles.
     pub tool_layer: ToolLayer,
-    /// Tool fill colour (RGB).
+    /// Tool fill colour (RGB), when `tool_categories` is `None`.
     pub tool_color: [u8; 3],
+    /// Colour each tool triangle by its part (one index per triangle), with a legend.
+    pub tool_categories: Option<Categories<'a>>,
     /// The region of the x–z plane shown (m).
     pub world: WorldBox,
     /// Edge of one pixel (m), the same along x and z. The plot area is
@@ -99,6 +134,11 @@ const BOTTOM_PX: u32 = 70;
 const TOP_GAP_PX: u32 = 6;
 /// Strip right of the plot: gap + colour bar with ticks and label (px).
 const RIGHT_PX: u32 = 160;
+/// Strip right of the plot when there is no colour bar (px).
+const RIGHT_BARE_PX: u32 = 24;
+/// Height of one legend row (px), and the legend swatch (px).
+const LEGEND_ROW_PX: u32 = 26;
+const SWATCH_PX: (i32, i32) = (22, 16);
 
 impl<'a> SideView<'a> {
     /// A side view of particles at (x, y, z) with `radius`, coloured by height, showing
@@ -121,9 +161,11 @@ impl<'a> SideView<'a> {
             color_label: "Height z (m)".into(),
             color_range: None,
             colormap: ColorMap::Rainbow,
+            particle_categories: None,
             tool_triangles: &[],
             tool_layer: ToolLayer::Front,
             tool_color: [140, 140, 140],
+            tool_categories: None,
             world,
             pixel_size: if w.is_finite() && w > 0.0 {
                 w / 1000.0
@@ -185,6 +227,12 @@ impl<'a> SideView<'a> {
         if let Some(r) = self.color_range {
             validate::range("color_range", r)?;
         }
+        if let Some(c) = &self.particle_categories {
+            c.validate("particle_categories", n)?;
+        }
+        if let Some(c) = &self.tool_categories {
+            c.validate("tool_categories", self.tool_triangles.len())?;
+        }
         for (k, t) in self.tool_triangles.iter().enumerate() {
             if t.iter().any(|p| !(p.0.is_finite() && p.1.is_finite())) {
                 return Err(PlotError::invalid(
@@ -207,13 +255,63 @@ impl<'a> SideView<'a> {
         (f(self.world.x), f(self.world.z))
     }
 
-    /// Size (px) of the whole picture: the plot area plus title, axes and colour bar.
+    /// Size (px) of the whole picture: the plot area plus title, axes, colour bar (when
+    /// coloured by a scalar) and legend (when anything is coloured by category), at least as
+    /// tall as the legend.
     pub fn picture_size(&self) -> (u32, u32) {
         let (pw, ph) = self.plot_pixels();
+        let (lw, lh) = self.legend_size();
         (
-            LEFT_MARGIN_PX + LEFT_PX + pw + RIGHT_PX,
-            TITLE_BAND_PX + TOP_GAP_PX + ph + BOTTOM_PX,
+            LEFT_MARGIN_PX + LEFT_PX + pw + self.bar_px() + lw,
+            TITLE_BAND_PX + TOP_GAP_PX + ph.max(lh) + BOTTOM_PX,
         )
+    }
+
+    /// Width of the strip right of the plot that holds the colour bar (px).
+    fn bar_px(&self) -> u32 {
+        if self.particle_categories.is_some() {
+            RIGHT_BARE_PX
+        } else {
+            RIGHT_PX
+        }
+    }
+
+    /// The legends to list: particle categories, then tool parts.
+    fn legends(&self) -> impl Iterator<Item = &Categories<'a>> {
+        self.particle_categories
+            .iter()
+            .chain(self.tool_categories.iter())
+    }
+
+    /// Size of the legend column (px): the widest name or heading, and one row per entry
+    /// and heading (plus a gap between legends); (0, 0) without categories.
+    fn legend_size(&self) -> (u32, u32) {
+        crate::font::register_fonts();
+        let width = |text: &str, bold: bool| {
+            let style = if bold {
+                font::bold(TICK_PX)
+            } else {
+                font::text(TICK_PX)
+            };
+            // An unmeasurable string (never for the embedded font) counts 10 px a letter.
+            style
+                .font
+                .box_size(text)
+                .map_or(10 * text.chars().count() as u32, |s| s.0)
+        };
+        let (mut w, mut rows, mut n) = (0u32, 0u32, 0u32);
+        for c in self.legends() {
+            w = w.max(width(&c.title, true));
+            for (name, _) in &c.entries {
+                w = w.max(SWATCH_PX.0 as u32 + 10 + width(name, false));
+            }
+            rows += 1 + c.entries.len() as u32;
+            n += 1;
+        }
+        if n == 0 {
+            return (0, 0);
+        }
+        (w + 30, rows * LEGEND_ROW_PX + (n - 1) * LEGEND_ROW_PX / 2)
     }
 
     /// The pixel coordinates (continuous; pixel (i, j) spans [i, i+1) × [j, j+1), j down)
@@ -238,11 +336,7 @@ impl<'a> SideView<'a> {
             return r;
         }
         let v = self.color_values.unwrap_or(self.z);
-        let (lo, hi) = v
-            .iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &c| {
-                (a.min(c), b.max(c))
-            });
+        let (lo, hi) = style::extent(v);
         if lo >= hi {
             let c = if lo.is_finite() { lo } else { 0.0 };
             let d = 0.5 * c.abs().max(1e-3);
@@ -284,7 +378,10 @@ impl<'a> SideView<'a> {
         for &(_, i) in &order {
             let i = i as usize;
             let (px, py) = map.map(self.x[i], self.z[i]);
-            let color = self.colormap.rgb_in(values[i], lo, hi);
+            let color = match &self.particle_categories {
+                Some(c) => c.color(i),
+                None => self.colormap.rgb_in(values[i], lo, hi),
+            };
             canvas.fill_disc(px, py, self.radius[i] * map.inv_s, color, self.shade);
         }
         if self.tool_layer == ToolLayer::Front {
@@ -295,9 +392,13 @@ impl<'a> SideView<'a> {
 
     fn draw_tool(&self, canvas: &mut Canvas) {
         let map = self.pixel_map();
-        for t in self.tool_triangles {
+        for (k, t) in self.tool_triangles.iter().enumerate() {
             let [a, b, c] = t.map(|p| map.map(p.0, p.1));
-            canvas.fill_triangle(a, b, c, self.tool_color);
+            let color = self
+                .tool_categories
+                .as_ref()
+                .map_or(self.tool_color, |c| c.color(k));
+            canvas.fill_triangle(a, b, c, color);
         }
     }
 }
@@ -379,19 +480,53 @@ impl Figure for SideView<'_> {
             BLACK.stroke_width(1),
         )))?;
         let (xr, yr) = chart.plotting_area().get_pixel_range();
-        let left = xr.end as u32 + 16;
-        let (rw, _) = root.dim_in_pixel();
-        let bar = root.clone().shrink(
-            (left, yr.start as u32),
-            (rw.saturating_sub(left), (yr.end - yr.start) as u32),
-        );
-        style::colorbar(
-            &bar,
-            self.color_scale(),
-            &self.color_label,
-            self.colormap,
-            BarFill::Continuous,
-        )?;
+        if self.particle_categories.is_none() {
+            let left = xr.end as u32 + 16;
+            let bar = root.clone().shrink(
+                (left, yr.start as u32),
+                (RIGHT_PX - 16, (yr.end - yr.start) as u32),
+            );
+            style::colorbar(
+                &bar,
+                self.color_scale(),
+                &self.color_label,
+                self.colormap,
+                BarFill::Continuous,
+            )?;
+        }
+        self.draw_legend(root, xr.end + self.bar_px() as i32 + 8, yr.start)
+    }
+}
+
+impl SideView<'_> {
+    /// The legend column with its top-left corner at (x, y) (px): per legend a bold heading,
+    /// then a swatch and the name of each entry.
+    fn draw_legend<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, Shift>,
+        x: i32,
+        mut y: i32,
+    ) -> Result<(), PlotError> {
+        use plotters::style::text_anchor::{HPos, Pos, VPos};
+        let row = LEGEND_ROW_PX as i32;
+        let left = |s: TextStyle<'static>| s.pos(Pos::new(HPos::Left, VPos::Center));
+        for c in self.legends() {
+            root.draw_text(&c.title, &left(font::bold(TICK_PX)), (x, y + row / 2))?;
+            y += row;
+            for (name, rgb) in &c.entries {
+                let (sw, sh) = SWATCH_PX;
+                let top = y + (row - sh) / 2;
+                let corners = [(x, top), (x + sw, top + sh)];
+                root.draw(&Rectangle::new(
+                    corners,
+                    RGBColor(rgb[0], rgb[1], rgb[2]).filled(),
+                ))?;
+                root.draw(&Rectangle::new(corners, BLACK.stroke_width(1)))?;
+                root.draw_text(name, &left(font::text(TICK_PX)), (x + sw + 10, y + row / 2))?;
+                y += row;
+            }
+            y += row / 2;
+        }
         Ok(())
     }
 }
@@ -526,6 +661,76 @@ mod tests {
             lo[2] > 200 && lo[1] < 20 && hi[0] > 240 && hi[1] < 20 && hi[2] < 20,
             "{lo:?} {hi:?}"
         );
+    }
+
+    #[test]
+    fn categories_colour_particles_and_tool_parts_and_are_listed() {
+        let (x, y, z, r) = ([0.05, 0.15], [0.0, 0.0], [0.05, 0.05], [0.01, 0.01]);
+        let tri = [
+            [(0.0, 0.0), (0.04, 0.0), (0.0, 0.04)],
+            [(0.2, 0.1), (0.16, 0.1), (0.2, 0.06)],
+        ];
+        let (pk, tk) = ([1, 0], [2, 0]);
+        let a = [10, 200, 30];
+        let b = [250, 5, 90];
+        let c = [0, 0, 255];
+        let mut v = SideView::new(&x, &y, &z, &r, world());
+        v.pixel_size = 0.001;
+        v.shade = false;
+        let plain = v.picture_size();
+        v.particle_categories = Some(Categories {
+            title: "Kinds".into(),
+            index: &pk,
+            entries: vec![("first".into(), a), ("second".into(), b)],
+        });
+        v.tool_triangles = &tri;
+        v.tool_categories = Some(Categories {
+            title: "Tool parts".into(),
+            index: &tk,
+            entries: vec![
+                ("shaft".into(), a),
+                ("blades".into(), b),
+                ("shield".into(), c),
+            ],
+        });
+        let canvas = v.render().unwrap();
+        let at = |(px, py): (f64, f64)| canvas.pixel(px as usize, py as usize);
+        assert_eq!(at(v.to_pixel(0.05, 0.05)), b, "particle 0 is category 1");
+        assert_eq!(at(v.to_pixel(0.15, 0.05)), a, "particle 1 is category 0");
+        assert_eq!(at(v.to_pixel(0.005, 0.005)), c, "triangle 0 is part 2");
+        assert_eq!(at(v.to_pixel(0.195, 0.095)), a, "triangle 1 is part 0");
+        // No colour bar, but a legend column: the picture is as tall as the legend's
+        // 2 headings + 5 entries (+ half a row between) and wider than the plain one's plot.
+        let (w, h) = v.picture_size();
+        assert!(h >= TITLE_BAND_PX + TOP_GAP_PX + 7 * LEGEND_ROW_PX + LEGEND_ROW_PX / 2);
+        assert!(
+            h > plain.1 && w > plain.0 - RIGHT_PX,
+            "{w}×{h} vs {plain:?}"
+        );
+        // The legend's swatches are drawn right of the plot: one 21 × 15 px block of each
+        // entry colour (inside its black border) per entry there, a and b twice.
+        let dir = std::env::temp_dir().join(format!("tilth-side-legend-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let f = dir.join("legend.png");
+        particle_side_view(&f, &v).unwrap();
+        let img = image::open(&f).unwrap().to_rgb8();
+        assert_eq!(img.dimensions(), (w, h));
+        let right_of_plot = LEFT_MARGIN_PX + LEFT_PX + v.plot_pixels().0 + 1;
+        let count = |rgb: [u8; 3]| {
+            img.enumerate_pixels()
+                .filter(|(i, _, p)| *i >= right_of_plot && p.0 == rgb)
+                .count()
+        };
+        let swatch = ((SWATCH_PX.0 - 1) * (SWATCH_PX.1 - 1)) as usize;
+        assert_eq!(count(a), 2 * swatch);
+        assert_eq!(count(b), 2 * swatch);
+        assert_eq!(count(c), swatch);
+        std::fs::remove_dir_all(&dir).unwrap();
+        // An index past the legend is named.
+        let bad = [0, 5];
+        v.particle_categories.as_mut().unwrap().index = &bad;
+        let e = v.render().unwrap_err().to_string();
+        assert!(e.contains("particle_categories.index[1]"), "{e}");
     }
 
     #[test]

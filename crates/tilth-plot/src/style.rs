@@ -39,6 +39,37 @@ pub(crate) fn palette(k: usize) -> RGBColor {
     PALETTE[k % PALETTE.len()]
 }
 
+/// The smallest and largest of `values`; (∞, −∞) when there are none.
+pub(crate) fn extent<'v>(values: impl IntoIterator<Item = &'v f64>) -> (f64, f64) {
+    values
+        .into_iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
+            (a.min(v), b.max(v))
+        })
+}
+
+/// The x–y chart of the 2-D plots over `x` × `y` in `area`: the common margins, room for an
+/// axis description and tick labels below and left.
+pub(crate) fn xy_chart<'a, DB: DrawingBackend>(
+    area: &'a DrawingArea<DB, Shift>,
+    x: (f64, f64),
+    y: (f64, f64),
+) -> Result<XyChart<'a, DB>, PlotError> {
+    Ok(ChartBuilder::on(area)
+        .margin(14)
+        .margin_right(30)
+        .x_label_area_size((LABEL_PX * 1.8 + TICK_PX * 1.6) as u32)
+        .y_label_area_size(90)
+        .build_cartesian_2d(x.0..x.1, y.0..y.1)?)
+}
+
+/// The chart [`xy_chart`] makes.
+pub(crate) type XyChart<'a, DB> = ChartContext<
+    'a,
+    DB,
+    Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
+>;
+
 /// Draws `title` centred in a band at the top of `root` and returns the area below it.
 pub(crate) fn title_band<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,

@@ -6,6 +6,7 @@
 //! Faces are drawn back to front by their projected depth (painter's algorithm).
 
 use crate::colormap::ColorMap;
+use crate::contour::Response2d;
 use crate::output::{write_figure, Figure};
 use crate::style::{self, BarFill, DEFAULT_SIZE, LABEL_PX, TICK_PX};
 use crate::{font, validate, PlotError};
@@ -19,20 +20,8 @@ pub type SurfaceGrid = (Vec<f64>, Vec<f64>, Vec<f64>);
 
 /// The data of a 3-D surface plot.
 pub struct SurfacePlot<'a> {
-    /// Title above the chart.
-    pub title: String,
-    /// x axis name with unit.
-    pub x_label: String,
-    /// y axis name with unit (the axis going into the picture).
-    pub y_label: String,
-    /// The response's name with unit (vertical axis and colour bar).
-    pub z_label: String,
-    /// x range (lo < hi).
-    pub x_range: (f64, f64),
-    /// y range (lo < hi).
-    pub y_range: (f64, f64),
-    /// The surface; must be finite over the rectangle.
-    pub f: &'a dyn Fn(f64, f64) -> f64,
+    /// The response, its rectangle and the names (y goes into the picture, the response up).
+    pub response: Response2d<'a>,
     /// Grid nodes per axis (3..=201).
     pub resolution: usize,
     /// Colour map of the faces.
@@ -48,24 +37,11 @@ pub struct SurfacePlot<'a> {
 }
 
 impl<'a> SurfacePlot<'a> {
-    /// A surface of `f` on a 31 × 31 grid, viridis, yaw 0.7, pitch 0.45, default size.
-    pub fn new(
-        title: impl Into<String>,
-        x_label: impl Into<String>,
-        y_label: impl Into<String>,
-        z_label: impl Into<String>,
-        x_range: (f64, f64),
-        y_range: (f64, f64),
-        f: &'a dyn Fn(f64, f64) -> f64,
-    ) -> Self {
+    /// A surface of `response` on a 31 × 31 grid, viridis, yaw 0.7, pitch 0.45, default size
+    /// (the response of a [`crate::ContourPlot`] can be shown as a surface as it is).
+    pub fn new(response: Response2d<'a>) -> Self {
         SurfacePlot {
-            title: title.into(),
-            x_label: x_label.into(),
-            y_label: y_label.into(),
-            z_label: z_label.into(),
-            x_range,
-            y_range,
-            f,
+            response,
             resolution: 31,
             colormap: ColorMap::Viridis,
             points: Vec::new(),
@@ -77,8 +53,7 @@ impl<'a> SurfacePlot<'a> {
 
     fn validate(&self) -> Result<(), PlotError> {
         validate::size(self.size)?;
-        validate::range("x_range", self.x_range)?;
-        validate::range("y_range", self.y_range)?;
+        self.response.validate()?;
         if !(3..=201).contains(&self.resolution) {
             return Err(PlotError::invalid(
                 "resolution",
@@ -108,17 +83,14 @@ impl<'a> SurfacePlot<'a> {
                 .map(|i| r.0 + (r.1 - r.0) * i as f64 / (n - 1) as f64)
                 .collect()
         };
-        let (xs, ys) = (lin(self.x_range), lin(self.y_range));
+        let r = &self.response;
+        let (xs, ys) = (lin(r.x_range), lin(r.y_range));
         let mut z = Vec::with_capacity(n * n);
         for &y in &ys {
             for &x in &xs {
-                let v = (self.f)(x, y);
+                let v = (r.f)(x, y);
                 if !v.is_finite() {
-                    return Err(PlotError::invalid(
-                        format!("f({x}, {y})"),
-                        v,
-                        "a finite value everywhere in x_range × y_range",
-                    ));
+                    return Err(Response2d::not_finite(x, y, v));
                 }
                 z.push(v);
             }
@@ -148,28 +120,23 @@ const COLORBAR_W: u32 = 150;
 impl Figure for Prepared<'_, '_> {
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), PlotError> {
         let p = self.plot;
+        let r = &p.response;
         let (xs, ys, z) = &self.grid;
         let n = xs.len();
-        let area = style::title_band(root, &p.title)?;
+        let area = style::title_band(root, &r.title)?;
         let (w, h) = area.dim_in_pixel();
         let (main, bar) = area.split_horizontally(w.saturating_sub(COLORBAR_W));
-        let inside = |q: &&(f64, f64, f64)| {
-            q.0 >= p.x_range.0 && q.0 <= p.x_range.1 && q.1 >= p.y_range.0 && q.1 <= p.y_range.1
-        };
+        let inside = |q: &&(f64, f64, f64)| r.contains(q.0, q.1);
         let shown: Vec<(f64, f64, f64)> = p.points.iter().filter(inside).copied().collect();
-        let (zs_lo, zs_hi) = z
-            .iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
-                (a.min(v), b.max(v))
-            });
+        let (zs_lo, zs_hi) = style::extent(z);
         let (lo, hi) = shown
             .iter()
             .map(|q| q.2)
             .fold((zs_lo, zs_hi), |(a, b), v| (a.min(v), b.max(v)));
         let span = (hi - lo).max(1e-12 * hi.abs().max(1.0));
         let (z0, z1) = (lo - 0.04 * span, hi + 0.04 * span);
-        let (x0, x1) = p.x_range;
-        let (y0, y1) = p.y_range;
+        let (x0, x1) = r.x_range;
+        let (y0, y1) = r.y_range;
         let mut chart = ChartBuilder::on(&main)
             .margin(30)
             .margin_left(60)
@@ -246,7 +213,7 @@ impl Figure for Prepared<'_, '_> {
         let above = RGBColor(0xd6, 0x27, 0x28);
         let below = RGBColor(0xff, 0x9d, 0xa6);
         for &(x, y, v) in &shown {
-            let s = (p.f)(x, y);
+            let s = (r.f)(x, y);
             let col = if v >= s { above } else { below };
             chart.draw_series(std::iter::once(PathElement::new(
                 vec![(x, s, y), (x, v, y)],
@@ -288,7 +255,7 @@ impl Figure for Prepared<'_, '_> {
         let xl = place((x0, z0, yf), (x1, z0, yf));
         let yl = place((xf, z0, y0), (xf, z0, y1));
         main.draw_text(
-            &p.x_label,
+            &r.x_label,
             &lab.pos(Pos::new(HPos::Center, VPos::Center)),
             xl,
         )?;
@@ -305,9 +272,9 @@ impl Figure for Prepared<'_, '_> {
         let rot = lab
             .transform(FontTransform::Rotate270)
             .pos(Pos::new(HPos::Center, VPos::Center));
-        main.draw_text(&p.z_label, &rot, (left.0 - 52, left.1))?;
+        main.draw_text(&r.z_label, &rot, (left.0 - 52, left.1))?;
         main.draw_text(
-            &p.y_label,
+            &r.y_label,
             &lab.pos(Pos::new(HPos::Center, VPos::Center)),
             yl,
         )?;
@@ -322,7 +289,7 @@ impl Figure for Prepared<'_, '_> {
         style::colorbar(
             &bar_area,
             (zs_lo, zs_hi),
-            &p.z_label,
+            &r.z_label,
             p.colormap,
             BarFill::Continuous,
         )?;
@@ -333,19 +300,25 @@ impl Figure for Prepared<'_, '_> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::ContourPlot;
+
+    /// The surface plot of f over `y_range` × `x_range`, labels "x", "y", "z".
+    fn surface<'a>(f: &'a dyn Fn(f64, f64) -> f64, y_range: (f64, f64)) -> SurfacePlot<'a> {
+        SurfacePlot::new(ContourPlot::new("t", "x", "y", "z", (0.0, 1.0), y_range, f).response)
+    }
 
     #[test]
     fn grid_samples_the_rectangle_and_reports_bad_values() {
         let f = |x: f64, y: f64| x + 10.0 * y;
-        let p = SurfacePlot::new("t", "x", "y", "z", (0.0, 1.0), (0.0, 2.0), &f);
+        let p = surface(&f, (0.0, 2.0));
         let (xs, ys, z) = p.sample().unwrap();
         assert_eq!(xs.len(), 31);
         assert_eq!((ys[0], ys[30]), (0.0, 2.0));
         assert_eq!(z[30 * 31 + 30], 21.0);
         let g = |x: f64, _y: f64| 1.0 / x;
-        let p = SurfacePlot::new("t", "x", "y", "z", (0.0, 1.0), (0.0, 1.0), &g);
+        let p = surface(&g, (0.0, 1.0));
         assert!(p.sample().unwrap_err().to_string().contains("f(0"));
-        let mut p = SurfacePlot::new("t", "x", "y", "z", (0.0, 1.0), (0.0, 1.0), &f);
+        let mut p = surface(&f, (0.0, 1.0));
         p.resolution = 2;
         assert!(p.validate().is_err());
     }

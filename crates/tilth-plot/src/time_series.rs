@@ -88,13 +88,7 @@ impl TimeSeriesChart {
         } else {
             (t0 - 0.5, t0 + 0.5)
         };
-        let (lo, hi) = self
-            .series
-            .iter()
-            .flat_map(|s| &s.values)
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
-                (a.min(v), b.max(v))
-            });
+        let (lo, hi) = style::extent(self.series.iter().flat_map(|s| &s.values));
         let lo = if lo >= 0.0 { 0.0 } else { lo };
         let span = hi - lo;
         let pad = if span > 0.0 {
@@ -121,20 +115,16 @@ impl Figure for TimeSeriesChart {
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), PlotError> {
         let area = style::title_band(root, &self.title)?;
         let (t, y) = self.axis_ranges();
-        let mut chart = ChartBuilder::on(&area)
-            .margin(14)
-            .margin_right(30)
-            .x_label_area_size((LABEL_PX * 1.8 + TICK_PX * 1.6) as u32)
-            .y_label_area_size(90)
-            .build_cartesian_2d(t.0..t.1, y.0..y.1)?;
+        let mut chart = style::xy_chart(&area, t, y)?;
         chart
             .configure_mesh()
             .x_desc("Time (s)")
             .y_desc(self.y_label.as_str())
             .axis_desc_style(font::text(LABEL_PX))
             .label_style(font::text(TICK_PX))
-            .x_label_formatter(&|v| style::format_value(*v, 4))
-            .y_label_formatter(&|v| style::format_value(*v, 4))
+            // A tick at zero up to round-off (−2.2e−16 on a range from −2.2 to 2.2) reads 0.
+            .x_label_formatter(&|v| style::format_value(style::snap_zero(*v, t.1 - t.0), 4))
+            .y_label_formatter(&|v| style::format_value(style::snap_zero(*v, y.1 - y.0), 4))
             .max_light_lines(1)
             .light_line_style(RGBColor(240, 240, 240))
             .draw()?;
@@ -182,6 +172,36 @@ mod tests {
         );
         let (_, y) = c.axis_ranges();
         assert!((y.0 + 2.2).abs() < 1e-12 && (y.1 - 2.2).abs() < 1e-12);
+    }
+
+    #[test]
+    fn a_tick_at_zero_reads_0() {
+        // A tick computed as a sum of steps lands near zero, not on it, in floating point.
+        let v: f64 = 0.1 + 0.2 - 0.3;
+        assert!(v != 0.0 && v.abs() < 1e-15, "{v}");
+        assert_ne!(style::format_value(v, 4), "0");
+        assert_eq!(style::format_value(style::snap_zero(v, 4.4), 4), "0");
+        assert_eq!(style::format_value(style::snap_zero(0.2, 4.4), 4), "0.2");
+        // A force from −0.1 to 0.1 N: plotters puts a tick at −1.39e−17 on the axis of
+        // −0.11 … 0.11 N.
+        let c = TimeSeriesChart::new(
+            "t",
+            "force (N)",
+            vec![0.0, 1.0],
+            vec![Series::new("a", vec![-0.1, 0.1])],
+        );
+        let d = std::env::temp_dir().join(format!("tilth-ts-zero-{}", std::process::id()));
+        std::fs::create_dir_all(&d).unwrap();
+        let f = d.join("ts.svg");
+        time_series(&f, &c).unwrap();
+        let svg = std::fs::read_to_string(&f).unwrap();
+        let labels: Vec<&str> = svg
+            .split("</text>")
+            .filter_map(|t| t.rsplit('>').next().map(str::trim))
+            .collect();
+        assert!(labels.contains(&"0"), "no tick labelled 0: {labels:?}");
+        assert!(!labels.iter().any(|l| l.contains("e-1")), "{labels:?}");
+        std::fs::remove_dir_all(&d).unwrap();
     }
 
     #[test]

@@ -630,15 +630,15 @@ fn box_cox_and_surface_png_and_svg() {
 
     let f = |x: f64, y: f64| 3.2 - 0.3 * x + 0.5 * y + 0.4 * x * x + 0.2 * y * y - 0.1 * x * y;
     let g = |x: f64, y: f64| f(x, (y - 75.0) / 25.0);
-    let mut sp = SurfacePlot::new(
-        "Surface",
-        "C (-)",
-        "G (J/m²)",
-        "Q (kg)",
-        (-1.0, 1.0),
-        (50.0, 100.0),
-        &g,
-    );
+    let mut sp = SurfacePlot::new(Response2d {
+        title: "Surface".into(),
+        x_label: "C (-)".into(),
+        y_label: "G (J/m²)".into(),
+        z_label: "Q (kg)".into(),
+        x_range: (-1.0, 1.0),
+        y_range: (50.0, 100.0),
+        f: &g,
+    });
     sp.points = vec![(-1.0, 75.0, 4.3), (1.0, 75.0, 3.1), (0.0, 75.0, 3.2)];
     let p = d.join("s.png");
     response_surface_3d(&p, &sp).unwrap();

@@ -7,6 +7,8 @@
 //! - `scenario.toml` — the scenario as run; `bed.json` — the bed the run started from;
 //! - `timeseries.csv` — one row per save time (SPEC §5 columns);
 //! - `particles.pvd` + `frames/particles_NNNNNN.vtp` — ParaView frames;
+//! - `pictures/` — side views at the picture times, time-series plots, the zone bar chart, and
+//!   (`[output] animation`) `side_view.gif` from `animation/side_NNNNNN.png`, one per save;
 //! - `checkpoint.json` — full state at the last checkpoint (`--resume` continues from it);
 //!   `stopped_checkpoint.json` — the state a diagnosis stopped the run in; `summary.json` —
 //!   responses and facts.
@@ -108,6 +110,9 @@ struct Plan {
     /// Picture times still to draw (s) and the region shown.
     pictures: Vec<f64>,
     view: ((f64, f64), (f64, f64)),
+    /// Heights (m) coloured purple and red in every side view: the floor and the soil's top at
+    /// the start ([`initial_top`]).
+    height_scale: (f64, f64),
 }
 
 fn plan(s: &Scenario, world: &mut World) -> Result<Plan, RunError> {
@@ -192,7 +197,26 @@ fn plan(s: &Scenario, world: &mut World) -> Result<Plan, RunError> {
         shell_distance: s.sensors.shell_distance,
         pictures,
         view,
+        height_scale: (0.0, initial_top(s)),
     })
+}
+
+/// The top of the soil at the start (m), from the scenario alone (so a resumed run colours as
+/// the first part did): the bed's height, or the highest explicit particle's top, or the bin's
+/// height when there is neither.
+fn initial_top(s: &Scenario) -> f64 {
+    let placed = s
+        .particles
+        .iter()
+        .chain(&s.file_particles)
+        .map(|p| p.position[2] + p.radius)
+        .fold(f64::NEG_INFINITY, f64::max);
+    let top = s.bed.as_ref().map_or(placed, |b| b.height.max(placed));
+    if top.is_finite() && top > 0.0 {
+        top
+    } else {
+        s.bin.size[2]
+    }
 }
 
 /// Sensors at one save time.
@@ -353,19 +377,28 @@ struct ParticleArrays {
     ids: Vec<u64>,
     pos: Vec<[f64; 3]>,
     vel: Vec<[f64; 3]>,
+    /// Angular velocity (rad/s), contact force (N, gravity excluded) and contact torque about
+    /// the centre (N m) of the last force evaluation.
+    dynamics: [Vec<[f64; 3]>; 3],
 }
+
+/// Names of [`ParticleArrays::dynamics`] in the VTK frames.
+const DYNAMICS_ARRAYS: [&str; 3] = ["angular_velocity", "contact_force", "contact_torque"];
 
 impl ParticleArrays {
     fn of(world: &World) -> Self {
         let p = world.particles();
+        let arr = |v: &[DVec3]| v.iter().map(|x| x.to_array()).collect::<Vec<_>>();
         ParticleArrays {
             ids: p.id.iter().map(|&i| i as u64).collect(),
-            pos: p.pos.iter().map(|x| x.to_array()).collect(),
-            vel: p.vel.iter().map(|x| x.to_array()).collect(),
+            pos: arr(&p.pos),
+            vel: arr(&p.vel),
+            dynamics: [arr(&p.omega), arr(&p.force), arr(&p.torque)],
         }
     }
 
-    /// The frame of these arrays, with the world's radii and zones and the adhered flags of `r`.
+    /// The frame of these arrays (without the dynamics), with the world's radii and zones and
+    /// the adhered flags of `r`.
     fn frame<'a>(&'a self, world: &'a World, r: &'a Reading) -> ParticleFrame<'a> {
         let p = world.particles();
         ParticleFrame {
@@ -396,7 +429,15 @@ fn slab(
 
 fn frame(world: &World, r: &Reading, frames: &mut FrameSet) -> Result<(), OutputError> {
     let arrays = ParticleArrays::of(world);
-    let f = arrays.frame(world, r);
+    let vectors: Vec<(&str, &[[f64; 3]])> = DYNAMICS_ARRAYS
+        .iter()
+        .zip(&arrays.dynamics)
+        .map(|(n, a)| (*n, a.as_slice()))
+        .collect();
+    let f = ParticleFrame {
+        extra_vectors: &vectors,
+        ..arrays.frame(world, r)
+    };
     let t = world.time();
     let mut posed = Vec::new();
     for b in world.bodies() {
@@ -664,6 +705,17 @@ fn run_loop(
                 adhered_mass_kg: r.adhered_mass,
                 wall_s: state.wall_before_s + started.elapsed().as_secs_f64(),
             });
+            let pics = dir.join("pictures");
+            if s.output.animation {
+                crate::pictures::animation_frame(
+                    &pics,
+                    state.next_save,
+                    world,
+                    plan.view,
+                    plan.height_scale,
+                )
+                .map_err(|e| RunError::Invalid(e.to_string()))?;
+            }
             // pictures at the save time nearest to each requested time
             let now = world.time();
             while plan
@@ -672,11 +724,10 @@ fn run_loop(
                 .is_some_and(|&tp| tp <= now + 0.5 * state.save_every as f64 * plan.dt)
             {
                 plan.pictures.remove(0);
-                let pics = dir.join("pictures");
                 std::fs::create_dir_all(&pics)
                     .map_err(|e| RunError::Invalid(format!("{}: {e}", pics.display())))?;
                 let f = pics.join(format!("side_t{now:.3}s.png"));
-                crate::pictures::side_view(&f, world, plan.view.0, plan.view.1)
+                crate::pictures::side_view(&f, world, plan.view, plan.height_scale)
                     .map_err(|e| RunError::Invalid(e.to_string()))?;
                 if let Some(b) = &s.output.slab {
                     slab(world, &r, b, &dir.join(format!("slab_t{now:.3}s.csv")))?;
@@ -770,6 +821,18 @@ fn run_loop(
         let table = output::read_time_series(&dir.join("timeseries.csv"))?;
         crate::pictures::series_plots(&pics, &table)
             .map_err(|e| RunError::Invalid(e.to_string()))?;
+        if s.output.animation {
+            if let Some((f, n, bytes)) = crate::pictures::write_animation(&pics, state.next_save)
+                .map_err(|e| RunError::Invalid(e.to_string()))?
+            {
+                obs.message(&format!(
+                    "wrote {} ({} frames, {:.2} MB)",
+                    f.display(),
+                    n,
+                    bytes as f64 / 1e6
+                ));
+            }
+        }
         if !plan.zone_names.is_empty() {
             let zones: Vec<(String, u64)> = summary
                 .responses

@@ -473,6 +473,10 @@ pub struct OutputSpec {
     /// Bin, 500 × 60 × 800 mm), m.
     #[serde(default)]
     pub slab: Option<ZoneBoxSpec>,
+    /// Write `pictures/side_view.gif`, an animated side view of the soil and the tool with a
+    /// frame at every save time (frames kept as `pictures/animation/side_NNNNNN.png`).
+    #[serde(default = "yes")]
+    pub animation: bool,
 }
 
 impl Default for OutputSpec {
@@ -481,6 +485,7 @@ impl Default for OutputSpec {
             vtk: true,
             pictures: Vec::new(),
             slab: None,
+            animation: true,
         }
     }
 }

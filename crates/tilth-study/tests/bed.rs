@@ -16,6 +16,8 @@ fn bed_scenario(seed: u64, lx: f64, ly: f64, rho_b: f64) -> Scenario {
 fn bed_scenario_in(seed: u64, lx: f64, ly: f64, rho_b: f64, bin_extra: &str) -> Scenario {
     let text = shipped("drop")
         .unwrap()
+        // the template's 2 % of the Rayleigh step is for impact checks; a bed runs at 20 %
+        .replace("step_fraction = 0.02", "step_fraction = 0.2")
         .replace(
             "material = \"steel\"\n\n[[particles]]",
             &format!("material = \"steel\"\n{bin_extra}\n[[particles]]"),

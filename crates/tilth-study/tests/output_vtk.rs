@@ -666,3 +666,59 @@ fn frame_set_writes_layout_and_resumes_after_a_checkpoint() {
         .unwrap()
         .ends_with("slabs/slab_t0001.200000s.csv"));
 }
+
+/// A run's particle frames carry each particle's angular velocity, contact force and contact
+/// torque: at the end of the run they are the state the final checkpoint holds.
+#[test]
+fn run_frames_carry_angular_velocity_force_and_torque() {
+    use tilth_study::run::{run, Observer, Progress, RunOptions};
+    struct Quiet;
+    impl Observer for Quiet {
+        fn message(&mut self, _: &str) {}
+        fn progress(&mut self, _: &Progress) {}
+    }
+    let text = tilth_study::shipped::shipped("tiny")
+        .unwrap()
+        .replace("vtk = false", "vtk = true");
+    let s = tilth_study::Scenario::from_toml_str(&text, "tiny").unwrap();
+    assert!(s.output.vtk);
+    let d = fresh_dir("run-dynamics");
+    let opts = RunOptions {
+        out_dir: d.clone(),
+        ..Default::default()
+    };
+    let summary = run(&s, &opts, &mut Quiet).unwrap();
+    let frames = Collection::load(&d.join("particles.pvd")).unwrap();
+    let last = frames.entries().last().unwrap();
+    assert!((last.time_s - summary.simulated_time_s).abs() < 1e-12);
+    let vtp = Vtp::read(&d.join(&last.file));
+    let names = vtp.array_names("PointData");
+    for n in ["angular_velocity", "contact_force", "contact_torque"] {
+        assert!(names.iter().any(|m| m == n), "{n} not in {names:?}");
+    }
+    let cp: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(d.join("checkpoint.json")).unwrap()).unwrap();
+    let particles = &cp["world"]["particles"];
+    let n = summary.particles as usize;
+    let mut moving = 0;
+    for (array, field) in [
+        ("angular_velocity", "omega"),
+        ("contact_force", "force"),
+        ("contact_torque", "torque"),
+    ] {
+        let a = vtp.array("PointData", array);
+        assert_eq!(a.components, 3);
+        let got = a.f64s();
+        let want: Vec<f64> = particles[field]
+            .as_array()
+            .unwrap()
+            .iter()
+            .flat_map(|v| v.as_array().unwrap().iter().map(|x| x.as_f64().unwrap()))
+            .collect();
+        assert_eq!(got.len(), 3 * n, "{array}");
+        assert_eq!(got, want, "{array} against the checkpoint's {field}");
+        moving += got.iter().filter(|v| **v != 0.0).count();
+    }
+    // The soil on the shaken plate spins and presses: the arrays are not all zero.
+    assert!(moving > n, "{moving} non-zero components");
+}

@@ -18,6 +18,8 @@ impl Observer for Quiet {
 fn tiny() -> Scenario {
     let text = shipped("drop")
         .unwrap()
+        // the template's 2 % of the Rayleigh step is for impact checks; a bed runs at 20 %
+        .replace("step_fraction = 0.02", "step_fraction = 0.2")
         .replace("size = [0.05, 0.05, 0.05]", "size = [0.06, 0.06, 0.05]")
         .replace("duration = 0.2", "duration = 0.12")
         .replace("save_interval = 0.01", "save_interval = 0.02\ncheckpoint_interval = 0.04")

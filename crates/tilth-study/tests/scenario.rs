@@ -146,13 +146,13 @@ fn out_of_range_values_name_field_and_range() {
             "(-1, 0.5)",
         ),
         (
-            "step_fraction = 0.2",
+            "step_fraction = 0.02",
             "step_fraction = 1.2",
             "time.step_fraction",
             "(0, 1]",
         ),
         (
-            "step_fraction = 0.2",
+            "step_fraction = 0.02",
             "step_fraction = 0.0",
             "time.step_fraction",
             "(0, 1]",
@@ -203,7 +203,7 @@ fn missing_interaction_and_overlapping_zones_are_refused() {
 #[test]
 fn all_problems_are_reported_at_once() {
     let text = drop_with("restitution = 0.45", "restitution = 2.0")
-        .replace("step_fraction = 0.2", "step_fraction = 3.0");
+        .replace("step_fraction = 0.02", "step_fraction = 3.0");
     let errs = invalid_fields(&text);
     assert!(errs.len() >= 2, "{errs:?}");
     let msg = Scenario::from_toml_str(&text, "x.toml")

@@ -305,6 +305,21 @@ struct Loaded {
     labels: Vec<tilth_doe::factor::FactorLabel>,
 }
 
+/// The axis labels of the plots of model `m` (fitted to data with factor labels `labels`,
+/// perhaps reduced since).
+fn plot_labels(
+    labels: &[tilth_doe::factor::FactorLabel],
+    m: &tilth_doe::FittedModel,
+    f: &FitArgs,
+) -> crate::doe_plots::PlotLabels {
+    crate::doe_plots::PlotLabels::new(
+        &m.spec.factors,
+        labels,
+        &f.response,
+        f.response_unit.as_deref(),
+    )
+}
+
 /// The run order of the data: its `run` (or `run order`, `run_order`) column, any case, when
 /// every cell is a positive integer.
 fn run_order(table: &DataTable) -> Option<Vec<usize>> {
@@ -393,12 +408,7 @@ fn run_analyze(a: AnalyzeArgs) -> anyhow::Result<()> {
         analysis.set_run_order(order).map_err(bad)?;
     }
     if let Some(dir) = &a.plots {
-        let labels = crate::doe_plots::PlotLabels::new(
-            &m.spec.factors,
-            &loaded.labels,
-            &a.fit.response,
-            a.fit.response_unit.as_deref(),
-        );
+        let labels = plot_labels(&loaded.labels, &m, &a.fit);
         for f in crate::doe_plots::write(dir, &a.plot_format, &m, &analysis, a.alpha, &labels)? {
             eprintln!("wrote {}", f.display());
         }
@@ -463,12 +473,7 @@ fn run_optimize(a: OptimizeArgs) -> anyhow::Result<()> {
     opts.interval_alpha = a.interval_alpha;
     let result = tilth_doe::optimize(&m, goal, &opts).map_err(bad)?;
     if let Some(dir) = &a.plots {
-        let labels = crate::doe_plots::PlotLabels::new(
-            &m.spec.factors,
-            &loaded.labels,
-            &a.fit.response,
-            a.fit.response_unit.as_deref(),
-        );
+        let labels = plot_labels(&loaded.labels, &m, &a.fit);
         for f in crate::doe_plots::write_desirability(dir, &a.plot_format, &m, &result, &labels)? {
             eprintln!("wrote {}", f.display());
         }

@@ -19,8 +19,8 @@ use tilth_doe::{Analysis, FittedModel, ModelKind, Optimization};
 use tilth_plot::{
     box_cox_chart, diagnostic_chart, pareto_of_effects, predicted_vs_actual, probability_plot,
     response_surface_3d, response_surface_contour, BoxCoxChart, ContourPlot, DiagnosticChart,
-    Levels, LimitLine, ParetoChart, PredictedVsActual, ProbabilityPlot, ReferenceLine, SurfacePlot,
-    Threshold, FLAG_COLOR, NEGATIVE_COLOR, POSITIVE_COLOR,
+    Levels, LimitLine, ParetoChart, PredictedVsActual, ProbabilityPlot, ReferenceLine, Response2d,
+    SurfacePlot, Threshold, FLAG_COLOR, NEGATIVE_COLOR, POSITIVE_COLOR,
 };
 
 /// Axis names of the pictures.
@@ -454,7 +454,7 @@ fn surfaces(
                 a.response, names[i], names[j]
             );
             let mut plot = ContourPlot::new(
-                title.clone(),
+                title,
                 format!("{}{}", labels.factor_long[i], ax.suffix()),
                 format!("{}{}", labels.factor_long[j], ax.suffix()),
                 labels.response.clone(),
@@ -469,15 +469,12 @@ fn surfaces(
             response_surface_contour(&f, &plot)?;
             out.push(f);
 
-            let mut s = SurfacePlot::new(
-                title,
-                format!("{}{}", labels.factor_short[i], ax.suffix()),
-                format!("{}{}", labels.factor_short[j], ax.suffix()),
-                labels.response.clone(),
-                xr,
-                yr,
-                &f_ij,
-            );
+            // The same response as a surface, with the short factor names on its axes.
+            let mut s = SurfacePlot::new(Response2d {
+                x_label: format!("{}{}", labels.factor_short[i], ax.suffix()),
+                y_label: format!("{}{}", labels.factor_short[j], ax.suffix()),
+                ..plot.response.clone()
+            });
             // The runs that lie on this slice (the other factors at their centre).
             s.points = (0..m.observed.len())
                 .filter(|&r| (0..k).all(|q| q == i || q == j || pts[r * k + q].abs() < 1e-9))

@@ -42,13 +42,27 @@ struct ExportArgs {
     /// JSON file overriding fields of the tiller's parameters (SI units: m, rad).
     #[arg(long)]
     params: Option<PathBuf>,
-    /// Also draw pictures of the tool: `<stem>_side.png` (seen from −y) and `<stem>_front.png`
-    /// (seen from +x), parts in distinct colours, sidelong blade regions highlighted.
+    /// Also draw a picture of the tool to this file (`.png` or `.svg`): parts in distinct
+    /// colours with a legend, sidelong blade regions in a lighter tint. The first of --view
+    /// goes to this very file; each further view to `<stem>_<view>.<ext>` beside it.
     #[arg(long)]
     png: Option<PathBuf>,
+    /// Views to draw with --png, comma-separated: `side` (x–z, seen from −y) and/or `front`
+    /// (y–z, seen from +x).
+    #[arg(long, value_delimiter = ',', default_value = "side")]
+    view: Vec<View>,
     /// Largest triangle edge (m); overrides the parameters' max_edge (default 0.008).
     #[arg(long, allow_hyphen_values = true)]
     max_edge: Option<f64>,
+}
+
+/// A view of the tool picture.
+#[derive(clap::ValueEnum, Clone, Copy, PartialEq, Eq, Debug)]
+enum View {
+    /// x right, z up, seen from −y.
+    Side,
+    /// y right, z up, seen from +x.
+    Front,
 }
 
 pub fn run(args: GeometryArgs) -> anyhow::Result<()> {
@@ -135,7 +149,7 @@ fn export(a: ExportArgs) -> anyhow::Result<()> {
         bb.min.x, bb.max.x, bb.min.y, bb.max.y, bb.min.z, bb.max.z
     );
     if let Some(png) = &a.png {
-        for f in draw(png, &chosen)? {
+        for f in draw(png, &a.view, &chosen)? {
             println!("wrote {}", f.display());
         }
     }
@@ -162,14 +176,40 @@ fn part_path(out: &Path, part: &str) -> PathBuf {
     out.with_file_name(format!("{stem}_{part}.stl"))
 }
 
+/// The file of the `k`-th view: `png` itself for the first, `<stem>_<view>.<ext>` after.
+fn view_path(png: &Path, k: usize, view: View) -> PathBuf {
+    if k == 0 {
+        return png.to_path_buf();
+    }
+    let stem = png
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "tiller".into());
+    let ext = png
+        .extension()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "png".into());
+    let name = match view {
+        View::Side => "side",
+        View::Front => "front",
+    };
+    png.with_file_name(format!("{stem}_{name}.{ext}"))
+}
+
 /// Pictures of the posed tool: every triangle drawn as a disc at its centroid (radius: its
-/// largest corner distance), coloured by part (sidelong blade regions a step higher), and
-/// depth-sorted, so the picture shows the solid shape from the side and from the front.
-fn draw(png: &Path, chosen: &[(usize, &Mesh)]) -> anyhow::Result<Vec<PathBuf>> {
-    use tilth_plot::{particle_side_view, SideView, WorldBox};
-    let (mut x, mut y, mut z, mut r, mut c) = (vec![], vec![], vec![], vec![], vec![]);
+/// largest corner distance), coloured by part on a categorical palette (sidelong blade
+/// regions in a lighter tint of their part) with a legend naming each, and depth-sorted, so
+/// the picture shows the solid shape from the side and from the front.
+fn draw(png: &Path, views: &[View], chosen: &[(usize, &Mesh)]) -> anyhow::Result<Vec<PathBuf>> {
+    use tilth_plot::{category_color, particle_side_view, tint, Categories, SideView, WorldBox};
+    let (mut x, mut y, mut z, mut r, mut cat) = (vec![], vec![], vec![], vec![], vec![]);
+    let mut entries: Vec<(String, [u8; 3])> = Vec::new();
     for (k, (_, m)) in chosen.iter().enumerate() {
+        let color = category_color(k);
+        let own = entries.len();
+        entries.push((m.name().to_string(), color));
         let sidelong = m.region_index("sidelong");
+        let mut tinted = None;
         for t in 0..m.triangle_count() {
             let [a, b, d] = m.triangle_corners(t);
             let g = (a + b + d) / 3.0;
@@ -177,8 +217,15 @@ fn draw(png: &Path, chosen: &[(usize, &Mesh)]) -> anyhow::Result<Vec<PathBuf>> {
             y.push(g.y);
             z.push(g.z);
             r.push((a - g).length().max((b - g).length()).max((d - g).length()));
-            let highlight = sidelong.is_some_and(|s| m.regions()[t] == s);
-            c.push(k as f64 + if highlight { 0.5 } else { 0.0 });
+            let c = if sidelong.is_some_and(|s| m.regions()[t] == s) {
+                *tinted.get_or_insert_with(|| {
+                    entries.push((format!("{} (sidelong)", m.name()), tint(color, 0.55)));
+                    entries.len() - 1
+                })
+            } else {
+                own
+            };
+            cat.push(c);
         }
     }
     if x.is_empty() {
@@ -190,22 +237,17 @@ fn draw(png: &Path, chosen: &[(usize, &Mesh)]) -> anyhow::Result<Vec<PathBuf>> {
         let pad = 0.05 * (hi - lo).max(1e-3);
         (lo - pad, hi + pad)
     };
-    let names: Vec<&str> = chosen.iter().map(|(_, m)| m.name()).collect();
-    let label = format!("part: {} (+0.5 = sidelong)", names.join(" / "));
-    let stem = png.with_extension("");
     let mut written = Vec::new();
-    // side view: x right, z up, seen from −y; front view: y right, z up, seen from +x
     let neg_x: Vec<f64> = x.iter().map(|v| -v).collect();
-    for (suffix, h, depth, title, h_label) in [
-        ("side", &x, &y, "Rotary tiller, side view (x–z)", "x (m)"),
-        (
-            "front",
-            &y,
-            &neg_x,
-            "Rotary tiller, front view (y–z)",
-            "y (m)",
-        ),
-    ] {
+    let mut done = Vec::new();
+    for &view in views {
+        if done.contains(&view) {
+            continue;
+        }
+        let (h, depth, title, h_label) = match view {
+            View::Side => (&x, &y, "Rotary tiller, side view (x–z)", "x (m)"),
+            View::Front => (&y, &neg_x, "Rotary tiller, front view (y–z)", "y (m)"),
+        };
         let mut v = SideView::new(
             h,
             depth,
@@ -218,12 +260,15 @@ fn draw(png: &Path, chosen: &[(usize, &Mesh)]) -> anyhow::Result<Vec<PathBuf>> {
         );
         v.title = title.to_string();
         v.axis_labels = (h_label.to_string(), "z (m)".to_string());
-        v.color_values = Some(&c);
-        v.color_label = label.clone();
-        v.color_range = Some((0.0, (chosen.len() as f64 - 0.5).max(0.5)));
-        let f = PathBuf::from(format!("{}_{suffix}.png", stem.display()));
+        v.particle_categories = Some(Categories {
+            title: "Parts".into(),
+            index: &cat,
+            entries: entries.clone(),
+        });
+        let f = view_path(png, done.len(), view);
         particle_side_view(&f, &v).with_context(|| format!("writing {}", f.display()))?;
         written.push(f);
+        done.push(view);
     }
     Ok(written)
 }

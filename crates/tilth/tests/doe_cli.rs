@@ -84,21 +84,7 @@ fn analyze_plackett_burman_json_reproduces_table4() {
 
 #[test]
 fn analyze_box_behnken_json_reproduces_table6() {
-    let v = json(&tilth(&[
-        "doe",
-        "analyze",
-        "examples/paper_bbd.csv",
-        "--response",
-        "Q",
-        "--factors",
-        "C,E,G",
-        "--model",
-        "quadratic",
-        "--ranges-file",
-        "examples/paper_ranges.csv",
-        "--format",
-        "json",
-    ]));
+    let v = analyze_bbd(&[]);
     assert_eq!(round(&v["lack_of_fit"]["p_value"], 4), 0.0541);
     assert_eq!(v["pure_error"]["df"], 4);
     assert_eq!(round(&v["pure_error"]["mean_square"], 5), 0.00787);
@@ -353,12 +339,22 @@ const BBD: [&str; 9] = [
     "examples/paper_ranges.csv",
 ];
 
+/// The arguments of `tilth doe CMD` on the paper's BBD (quadratic in C, E, G) and `extra`.
+fn bbd_args<'a>(cmd: &'a str, extra: &[&'a str]) -> Vec<&'a str> {
+    [&["doe", cmd][..], &BBD, extra].concat()
+}
+
 fn analyze_bbd(extra: &[&str]) -> serde_json::Value {
-    let mut args = vec!["doe", "analyze"];
-    args.extend(BBD);
-    args.extend(["--format", "json"]);
-    args.extend(extra);
-    json(&tilth(&args))
+    json(&tilth(
+        &[&bbd_args("analyze", &["--format", "json"])[..], extra].concat(),
+    ))
+}
+
+/// A fresh (emptied) directory `name` under the test's temporary directory.
+fn fresh_tmp(name: &str) -> PathBuf {
+    let d = tmp(name);
+    let _ = std::fs::remove_dir_all(&d);
+    d
 }
 
 #[test]
@@ -468,9 +464,7 @@ fn analyze_reduce_backward_removes_terms_in_order_and_keeps_hierarchy() {
     assert_eq!(keep["required_by"][0], "E^2");
     assert!(keep["p_value"].as_f64().unwrap() > 0.001);
     // The text report names the removals in order and the reduced model.
-    let mut args = vec!["doe", "analyze"];
-    args.extend(BBD);
-    args.extend(["--reduce", "backward"]);
+    let args = bbd_args("analyze", &["--reduce", "backward"]);
     let out = tilth(&args);
     assert!(out.status.success());
     let text = String::from_utf8_lossy(&out.stdout);
@@ -519,16 +513,17 @@ fn semicolon_csv_with_decimal_commas_gives_the_same_analysis() {
 
 #[test]
 fn optimize_gives_intervals_next_to_each_solution() {
-    let mut args = vec!["doe", "optimize"];
-    args.extend(BBD);
-    args.extend([
-        "--target",
-        "3.23205",
-        "--solutions",
-        "3",
-        "--format",
-        "json",
-    ]);
+    let mut args = bbd_args(
+        "optimize",
+        &[
+            "--target",
+            "3.23205",
+            "--solutions",
+            "3",
+            "--format",
+            "json",
+        ],
+    );
     let v = json(&tilth(&args));
     let a = analyze_bbd(&[]);
     let s = a["std_dev"].as_f64().unwrap();
@@ -556,9 +551,7 @@ fn optimize_gives_intervals_next_to_each_solution() {
     let q = ((a1["ci_high"].as_f64().unwrap() - y) / (t * s)).powi(2);
     assert!((a4["pi_high"].as_f64().unwrap() - y - t * s * (0.25 + q).sqrt()).abs() < 1e-9);
     // Text output shows both intervals.
-    let mut targs = vec!["doe", "optimize"];
-    targs.extend(BBD);
-    targs.extend(["--target", "3.23205", "--solutions", "1"]);
+    let targs = bbd_args("optimize", &["--target", "3.23205", "--solutions", "1"]);
     let out = tilth(&targs);
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(
@@ -581,72 +574,21 @@ fn png_info(path: &Path) -> ((u32, u32), usize) {
 }
 
 #[test]
-fn analyze_and_optimize_plots_are_written() {
-    let dir = tmp("plots-bbd");
-    let _ = std::fs::remove_dir_all(&dir);
-    let mut args = vec!["doe", "analyze"];
-    args.extend(BBD);
-    args.extend(["--response-unit", "kg", "--plots", dir.to_str().unwrap()]);
-    let out = tilth(&args);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let mut names: Vec<String> = std::fs::read_dir(&dir)
-        .unwrap()
-        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .collect();
-    names.sort();
-    let mut want: Vec<String> = [
-        "box_cox",
-        "cooks_distance",
-        "dffits",
-        "half_normal",
-        "leverage",
-        "normal_residuals",
-        "pareto",
-        "predicted_vs_actual",
-        "residuals_vs_predicted",
-        "residuals_vs_run",
-    ]
-    .iter()
-    .map(|s| s.to_string())
-    .collect();
-    for pair in ["C_E", "C_G", "E_G"] {
-        want.push(format!("contour_{pair}"));
-        want.push(format!("surface_{pair}"));
-    }
-    let mut want: Vec<String> = want.into_iter().map(|s| s + ".png").collect();
-    want.sort();
-    assert_eq!(names, want);
-    for n in &names {
-        let p = dir.join(n);
-        let bytes = std::fs::metadata(&p).unwrap().len();
-        assert!(bytes > 15_000, "{n}: {bytes} bytes");
-        let (size, colours) = png_info(&p);
-        assert_eq!(size, (1000, 700), "{n}");
-        // Contours and surfaces are filled with the colour map; charts have a few colours.
-        let min = if n.starts_with("contour") || n.starts_with("surface") {
-            40
-        } else {
-            4
-        };
-        assert!(colours >= min, "{n}: {colours} colours");
-    }
+fn plot_axes_carry_units_and_optimize_draws_desirability() {
+    // (The PNG set of an analysis is checked in tests/doe_plots.rs.)
     // SVG: the axes carry the factors' names and units from the ranges file.
-    let svg_dir = tmp("plots-bbd-svg");
-    let _ = std::fs::remove_dir_all(&svg_dir);
-    let mut args = vec!["doe", "analyze"];
-    args.extend(BBD);
-    args.extend([
-        "--response-unit",
-        "kg",
-        "--plot-format",
-        "svg",
-        "--plots",
-        svg_dir.to_str().unwrap(),
-    ]);
+    let svg_dir = fresh_tmp("plots-bbd-svg");
+    let args = bbd_args(
+        "analyze",
+        &[
+            "--response-unit",
+            "kg",
+            "--plot-format",
+            "svg",
+            "--plots",
+            svg_dir.to_str().unwrap(),
+        ],
+    );
     assert!(tilth(&args).status.success());
     let svg = std::fs::read_to_string(svg_dir.join("contour_C_G.svg")).unwrap();
     for text in [
@@ -660,18 +602,18 @@ fn analyze_and_optimize_plots_are_written() {
         .unwrap()
         .contains("G (J/m²)"));
     // Desirability contours of an optimisation, one per factor pair.
-    let opt = tmp("plots-opt");
-    let _ = std::fs::remove_dir_all(&opt);
-    let mut args = vec!["doe", "optimize"];
-    args.extend(BBD);
-    args.extend([
-        "--target",
-        "3.23205",
-        "--solutions",
-        "1",
-        "--plots",
-        opt.to_str().unwrap(),
-    ]);
+    let opt = fresh_tmp("plots-opt");
+    let args = bbd_args(
+        "optimize",
+        &[
+            "--target",
+            "3.23205",
+            "--solutions",
+            "1",
+            "--plots",
+            opt.to_str().unwrap(),
+        ],
+    );
     assert!(tilth(&args).status.success());
     for pair in ["C_E", "C_G", "E_G"] {
         let p = opt.join(format!("desirability_{pair}.png"));

@@ -26,17 +26,22 @@ fn analyze(args: &[&str], dir: &Path) {
     );
 }
 
-/// Decodes and returns the share of non-white pixels.
-fn ink(path: &Path) -> f64 {
+/// Decodes a picture of the default size (1000 × 700 px) and returns the share of non-white
+/// pixels and the number of distinct colours.
+fn ink(path: &Path) -> (f64, usize) {
     let img = image::open(path)
         .unwrap_or_else(|e| panic!("{}: {e}", path.display()))
         .to_rgb8();
-    assert!(img.width() >= 600 && img.height() >= 400);
+    assert_eq!(img.dimensions(), (1000, 700), "{}", path.display());
     let dark = img
         .pixels()
         .filter(|p| p.0.iter().any(|&c| c < 200))
         .count();
-    dark as f64 / (img.width() * img.height()) as f64
+    let colours: std::collections::HashSet<[u8; 3]> = img.pixels().map(|p| p.0).collect();
+    (
+        dark as f64 / (img.width() * img.height()) as f64,
+        colours.len(),
+    )
 }
 
 #[test]
@@ -86,9 +91,16 @@ fn analysis_pictures_are_written() {
     want.sort();
     assert_eq!(names, want);
     for n in &names {
-        let share = ink(&bbd.join(n));
+        let (share, colours) = ink(&bbd.join(n));
         // filled contours are mostly colour; charts are mostly white with ink
         assert!(share > 0.01 && share < 0.99, "{n}: {share}");
+        // Contours and surfaces are filled with the colour map; charts have a few colours.
+        let min = if n.starts_with("contour") || n.starts_with("surface") {
+            40
+        } else {
+            4
+        };
+        assert!(colours >= min, "{n}: {colours} colours");
     }
     let pb = tmp.join("plots-pb");
     analyze(

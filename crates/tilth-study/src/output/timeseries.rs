@@ -25,7 +25,9 @@ const WHAT: &str = "time series";
 /// `shell_mass_kg`, `adhered_<part>` per tool part, `adhered_<region>` per blade region,
 /// `adhered_<zone>` and then `occupancy_<zone>` per zone, `force_x_N`, `force_y_N`, `force_z_N`,
 /// `torque_axis_Nm`, `power_W`, `kinetic_energy_J`, `contacts`, `max_overlap_ratio`.
-/// Counts are numbers of particles; `max_overlap_ratio` is the largest overlap / radius.
+/// Counts are numbers of particles; `max_overlap_ratio` is the largest overlap / radius;
+/// `contacts` counts particle–particle and particle–wall contacts with a non-zero normal force
+/// (not particle–tool contacts).
 pub fn standard_columns(parts: &[&str], regions: &[&str], zones: &[&str]) -> Vec<String> {
     let mut c: Vec<String> = [
         "time_s",

@@ -10,6 +10,8 @@
 //! `Float64`, so coordinates round-trip bit for bit. Size: 91 bytes per particle before base64
 //! (positions, velocity 24 B each; id, radius, speed, connectivity, offsets 8 B; zone 2 B;
 //! adhered 1 B), so about 34 MB per frame at 280,000 particles (measured: 34.0 MB, 0.12 s).
+//! A run's frames add three vectors as extra arrays (`angular_velocity` rad/s,
+//! `contact_force` N, `contact_torque` N m; 72 B): 163 B per particle, about 61 MB per frame.
 
 use std::io::{self, Write};
 use std::path::Path;
