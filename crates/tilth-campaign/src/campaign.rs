@@ -212,17 +212,7 @@ impl Campaign {
         let text =
             std::fs::read_to_string(campaign_file).map_err(CampaignError::io(campaign_file))?;
         let cfg = CampaignConfig::from_toml_str(&text, campaign_file)?;
-        let base_path = campaign_file
-            .parent()
-            .unwrap_or(Path::new("."))
-            .join(&cfg.base_scenario);
-        let base_text = std::fs::read_to_string(&base_path).map_err(|e| {
-            CampaignError::invalid(
-                "base_scenario",
-                base_path.display(),
-                format!("cannot be read: {e}"),
-            )
-        })?;
+        let (base_text, base_path) = crate::check::read_base(&cfg, campaign_file)?;
         Self::check_base(&cfg, &base_text, &base_path)?;
         for (name, new) in [(CAMPAIGN_FILE, &text), (BASE_FILE, &base_text)] {
             let p = dir.join(name);

@@ -84,24 +84,6 @@ fn snapshot(w: &World) -> (Vec<(usize, usize, u8)>, usize, String) {
     (l.pairs().collect(), l.pair_count(), state)
 }
 
-/// Surface gap below the list gap, minimum image: the pairs the list must hold, as sorted ids.
-fn brute_force(w: &mut World) -> Vec<(u32, u32)> {
-    let gap = w.neighbour_gap(0, 0);
-    let d = w.config().domain;
-    let p = w.particles();
-    let mut v = Vec::new();
-    for i in 0..p.len() {
-        for j in i + 1..p.len() {
-            let s = d.minimum_image(p.pos[j] - p.pos[i]).length() - p.radius[i] - p.radius[j];
-            if s < gap {
-                v.push((p.id[i].min(p.id[j]), p.id[i].max(p.id[j])));
-            }
-        }
-    }
-    v.sort_unstable();
-    v
-}
-
 #[test]
 fn rebuilds_with_one_two_and_three_threads_are_identical_and_exact() {
     let mut worlds: Vec<World> = [1, 2, 3].into_iter().map(dense_pack).collect();
@@ -166,5 +148,5 @@ fn rebuilds_with_one_two_and_three_threads_are_identical_and_exact() {
         .filter(|c| matches!(c.other, tilth_dem::Other::Wall(_)))
         .count();
     assert!(walls > 20, "{walls} wall contacts");
-    assert_eq!(listed, brute_force(w));
+    assert_eq!(listed, brute_force_pairs(w));
 }

@@ -154,25 +154,6 @@ fn list_still_equals_brute_force_after_motion_and_sorting() {
     );
 }
 
-/// [`brute_force`] for a world of one material.
-fn brute_force_one(w: &mut World) -> Vec<(u32, u32)> {
-    let d = w.config().domain;
-    let gap = w.neighbour_gap(0, 0);
-    let p = w.particles();
-    let mut v = Vec::new();
-    for i in 0..p.len() {
-        for j in i + 1..p.len() {
-            let s = d.minimum_image(p.pos[j] - p.pos[i]).length() - p.radius[i] - p.radius[j];
-            if s < gap {
-                let (a, b) = (p.id[i], p.id[j]);
-                v.push((a.min(b), a.max(b)));
-            }
-        }
-    }
-    v.sort_unstable();
-    v
-}
-
 /// ISSUE 13: the cells cover only the occupied part of a tall domain (re-fitted at every
 /// rebuild). A pack at the bottom of a 1 m-tall domain and a cloud 0.3 m above it flying
 /// apart: the list equals brute force at every 25th rebuild as the occupied box grows.
@@ -217,7 +198,7 @@ fn list_equals_brute_force_when_the_particles_occupy_a_small_part_of_a_tall_doma
         }
     }
     w.build_neighbours().unwrap();
-    assert_eq!(w.listed_pairs(), brute_force_one(&mut w));
+    assert_eq!(w.listed_pairs(), brute_force_pairs(&mut w));
     let dt = w.time_step(0.1).unwrap().dt;
     let mut rebuilds = w.rebuilds();
     let mut checked = 0;
@@ -227,7 +208,7 @@ fn list_equals_brute_force_when_the_particles_occupy_a_small_part_of_a_tall_doma
             rebuilds = w.rebuilds();
             checked += 1;
             if checked % 25 == 0 {
-                let (listed, truth) = (w.listed_pairs(), brute_force_one(&mut w));
+                let (listed, truth) = (w.listed_pairs(), brute_force_pairs(&mut w));
                 assert!(!truth.is_empty());
                 assert_eq!(listed, truth, "after {checked} rebuilds");
             }

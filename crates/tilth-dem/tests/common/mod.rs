@@ -136,3 +136,22 @@ pub fn jkr_pack(
     let dt = w.time_step(0.05).unwrap().dt;
     (w, dt)
 }
+
+/// The pairs a neighbour list must hold in a world of one material, by brute force: surface
+/// gap (minimum image) below the list gap, as sorted (smaller id, larger id).
+pub fn brute_force_pairs(w: &mut tilth_dem::World) -> Vec<(u32, u32)> {
+    let gap = w.neighbour_gap(0, 0);
+    let d = w.config().domain;
+    let p = w.particles();
+    let mut v = Vec::new();
+    for i in 0..p.len() {
+        for j in i + 1..p.len() {
+            let s = d.minimum_image(p.pos[j] - p.pos[i]).length() - p.radius[i] - p.radius[j];
+            if s < gap {
+                v.push((p.id[i].min(p.id[j]), p.id[i].max(p.id[j])));
+            }
+        }
+    }
+    v.sort_unstable();
+    v
+}
