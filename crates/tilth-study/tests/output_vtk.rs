@@ -688,7 +688,7 @@ fn run_frames_carry_angular_velocity_force_and_torque() {
         ..Default::default()
     };
     let summary = run(&s, &opts, &mut Quiet).unwrap();
-    let frames = Collection::load(&d.join("particles.pvd")).unwrap();
+    let frames = Collection::load(d.join("particles.pvd")).unwrap();
     let last = frames.entries().last().unwrap();
     assert!((last.time_s - summary.simulated_time_s).abs() < 1e-12);
     let vtp = Vtp::read(&d.join(&last.file));

@@ -373,6 +373,7 @@ fn analyze_json_has_per_run_diagnostics_with_stable_keys() {
         "externally_studentized_residual",
         "cooks_distance",
         "dffits",
+        "dfbetas",
         "flagged",
     ];
     let mut lev = 0.0;
