@@ -530,17 +530,7 @@ impl Campaign {
         let points = design.n_runs() / replicates.unwrap_or(1).max(1);
         let runs = (0..design.n_runs())
             .map(|i| {
-                let values = self
-                    .cfg
-                    .factors
-                    .iter()
-                    .map(
-                        |f| match design.factors.iter().position(|d| d.name == f.name) {
-                            Some(j) => design.actual(i, j),
-                            None => 0.5 * (f.low + f.high),
-                        },
-                    )
-                    .collect();
+                let values = stats::run_values(&self.cfg.factors, design, i);
                 RunSpec {
                     name: format!("{name}-{:03}", i + 1),
                     index: i + 1,

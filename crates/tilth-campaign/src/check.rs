@@ -130,16 +130,7 @@ fn runs(cfg: &CampaignConfig) -> Result<Vec<(String, Vec<f64>)>> {
     let design = stats::screening_design(&cfg.doe_factors(), cfg.screening.runs)?;
     let mut out = Vec::new();
     for i in 0..design.n_runs() {
-        let values = cfg
-            .factors
-            .iter()
-            .map(
-                |f| match design.factors.iter().position(|d| d.name == f.name) {
-                    Some(j) => design.actual(i, j),
-                    None => 0.5 * (f.low + f.high),
-                },
-            )
-            .collect();
+        let values = stats::run_values(&cfg.factors, &design, i);
         out.push((format!("screening-{:03}", i + 1), values));
     }
     // the largest coded level the response-surface design can reach

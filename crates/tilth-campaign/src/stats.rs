@@ -14,6 +14,20 @@ use tilth_doe::{
 
 pub use tilth_doe::DoeError;
 
+/// The actual value of every campaign factor in run `i` of `design`: a factor the design does
+/// not vary sits at the middle of its range.
+pub fn run_values(factors: &[crate::config::FactorSpec], design: &Design, i: usize) -> Vec<f64> {
+    factors
+        .iter()
+        .map(
+            |f| match design.factors.iter().position(|d| d.name == f.name) {
+                Some(j) => design.actual(i, j),
+                None => 0.5 * (f.low + f.high),
+            },
+        )
+        .collect()
+}
+
 /// The Plackett-Burman screening design of `factors` in `runs` runs (standard order; paper
 /// Table 3 is this design for the 8 factors of Table 2 in 12 runs, dummies I, J, K).
 pub fn screening_design(factors: &[Factor], runs: usize) -> Result<Design> {

@@ -137,19 +137,6 @@ impl Jkr {
         newton_from(p, q, self.p_cbrt_coeff * r_cbrt + q.abs().sqrt().sqrt())
     }
 
-    /// As [`Jkr::sqrt_contact_radius`], warm-started from `warm` (m^{1/2}), typically the root of
-    /// the previous step; `r_cbrt` = R*^{1/3} serves the safe start when the warm start is unusable
-    /// (see [`largest_quartic_root_from`]). The root is the same largest root, to machine
-    /// precision, whatever `warm` is (0 or NaN mean "no warm start").
-    #[inline]
-    pub fn sqrt_contact_radius_from(&self, delta: f64, r_star: f64, warm: f64, r_cbrt: f64) -> f64 {
-        let p = r_star * self.sqrt_4pi_gamma_over_e;
-        let q = delta * r_star;
-        warm_newton(p, q, warm).unwrap_or_else(|| {
-            newton_from(p, q, self.p_cbrt_coeff * r_cbrt + q.abs().sqrt().sqrt())
-        })
-    }
-
     /// As [`Jkr::sqrt_contact_radius`] (the same root to machine precision), read from the
     /// universal curve given `r_cbrt` = R*^{1/3} and `inv_r_cbrt` = 1/R*^{1/3}; the hot path.
     #[inline]
