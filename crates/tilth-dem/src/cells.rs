@@ -6,6 +6,10 @@ use crate::error::DemError;
 use glam::DVec3;
 use rayon::prelude::*;
 
+/// Width in cells of the slabs of [`CellGrid::tiled_order`] (2 to 16 measured alike on the
+/// paper's bed; 32 slower).
+pub(crate) const SORT_SLAB_CELLS: usize = 8;
+
 /// A regular grid over the domain with cells at least `min_size` wide.
 #[derive(Clone, Debug, Default)]
 pub(crate) struct CellGrid {
@@ -152,6 +156,38 @@ impl CellGrid {
         (c[2] * self.n[1] + c[1]) * self.n[0] + c[0]
     }
 
+    /// The particles of a binned grid in tiled cell order, for the spatial sort: the cells are
+    /// cut into slabs [`SORT_SLAB_CELLS`] wide along the axis with the most cells; slab by slab,
+    /// the cells run with that axis fastest, then the axis with the fewest cells, then the
+    /// third (each cell's particles in index order). In the plain cell order
+    /// ([`CellGrid::items`]) a cell's neighbours one layer up the slowest axis lie a whole layer
+    /// of cells further on: at paper scale (≈ 10⁶ cells) the pair pass then reads each partner
+    /// from megabytes away, beyond the core's cache. Within a slab they lie at most about
+    /// `SORT_SLAB_CELLS` × (the two other axes' cells) further, a few hundred kilobytes of
+    /// particle data. Only the particles' slots change; a function of the positions alone.
+    pub fn tiled_order(&self, out: &mut Vec<u32>) {
+        out.clear();
+        let n = self.n;
+        // axes by cell count: a (most: the slab axis, fastest), c (fewest), b (the other)
+        let mut axes = [0usize, 1, 2];
+        axes.sort_by_key(|&k| std::cmp::Reverse(n[k]));
+        let (a, b, c) = (axes[0], axes[1], axes[2]);
+        let stride = [1usize, n[0], n[0] * n[1]];
+        for s0 in (0..n[a]).step_by(SORT_SLAB_CELLS) {
+            let s1 = (s0 + SORT_SLAB_CELLS).min(n[a]);
+            for ib in 0..n[b] {
+                for ic in 0..n[c] {
+                    let base = ib * stride[b] + ic * stride[c];
+                    for ia in s0..s1 {
+                        let cell = base + ia * stride[a];
+                        let (lo, hi) = (self.start[cell] as usize, self.start[cell + 1] as usize);
+                        out.extend_from_slice(&self.items[lo..hi]);
+                    }
+                }
+            }
+        }
+    }
+
     /// Serial [`CellGrid::bin_with`].
     #[cfg(test)]
     pub fn bin(&mut self, pos: &[DVec3]) {
@@ -199,5 +235,79 @@ impl CellGrid {
             self.start[c] = self.start[c - 1];
         }
         self.start[0] = 0;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// One particle at the centre of every cell of a 40 × 6 × 10 grid, added in a scrambled
+    /// order: the tiled order lists each exactly once, and a particle's face neighbours in the
+    /// same slab lie within one slab cross-section (W × 10 × 6 cells) of it, where the plain
+    /// cell order puts the neighbour one layer up the slowest axis 40 × 6 cells on.
+    #[test]
+    fn tiled_order_is_a_permutation_that_keeps_slab_neighbours_close() {
+        let n = [40usize, 6, 10];
+        let hi = DVec3::new(n[0] as f64, n[1] as f64, n[2] as f64);
+        let domain = Domain::new(DVec3::ZERO, hi, [false; 3]).unwrap();
+        let mut cells = CellGrid::default();
+        cells.configure(&domain, 1.0, 8 * 2400).unwrap();
+        assert_eq!(cells.n, n);
+        let total = n[0] * n[1] * n[2];
+        // scrambled slots: slot k holds cell (k · 7919) mod total (7919 is prime to 2400)
+        let cell_of_slot: Vec<usize> = (0..total).map(|k| (k * 7919) % total).collect();
+        let pos: Vec<DVec3> = cell_of_slot
+            .iter()
+            .map(|&c| {
+                let (x, y, z) = (c % n[0], (c / n[0]) % n[1], c / (n[0] * n[1]));
+                DVec3::new(x as f64 + 0.5, y as f64 + 0.5, z as f64 + 0.5)
+            })
+            .collect();
+        cells.bin(&pos);
+        let mut order = Vec::new();
+        cells.tiled_order(&mut order);
+        let mut seen = vec![false; total];
+        for &k in &order {
+            assert!(!seen[k as usize], "slot {k} listed twice");
+            seen[k as usize] = true;
+        }
+        assert!(seen.iter().all(|&s| s), "every slot listed");
+        // rank in the new order of the particle in cell (x, y, z)
+        let mut rank = vec![0usize; total];
+        for (r, &k) in order.iter().enumerate() {
+            rank[cell_of_slot[k as usize]] = r;
+        }
+        let id = |x: usize, y: usize, z: usize| (z * n[1] + y) * n[0] + x;
+        let w = SORT_SLAB_CELLS;
+        let bound = w * n[1] * n[2];
+        let mut worst = 0usize;
+        for z in 0..n[2] {
+            for y in 0..n[1] {
+                for x in 0..n[0] {
+                    let r = rank[id(x, y, z)];
+                    let mut near = vec![];
+                    if (x + 1) % w != 0 && x + 1 < n[0] {
+                        near.push(id(x + 1, y, z));
+                    }
+                    if y + 1 < n[1] {
+                        near.push(id(x, y + 1, z));
+                    }
+                    if z + 1 < n[2] {
+                        near.push(id(x, y, z + 1));
+                    }
+                    for c in near {
+                        worst = worst.max(rank[c].abs_diff(r));
+                    }
+                }
+            }
+        }
+        assert!(
+            worst < bound,
+            "face neighbours {worst} ranks apart (bound {bound})"
+        );
+        // within a slab the slowest axis is the larger of the other two (z: 10 > 6), so
+        // z-neighbours are w × 6 ranks apart, not 40 × 6 as in plain cell order
+        assert_eq!(worst, w * n[1]);
     }
 }

@@ -29,8 +29,8 @@ pub struct WorldConfig {
     /// Worker threads of the world's own rayon pool; 1 (default) runs the serial path.
     /// Results are bit-identical for every thread count.
     pub threads: usize,
-    /// Sort particles spatially (cell order) every this many neighbour rebuilds; 0 = never.
-    /// Default 20.
+    /// Sort particles spatially (tiled cell order, `CellGrid::tiled_order`) at the second
+    /// neighbour build and then every this many builds; 0 = never. Default 20.
     pub sort_every: u32,
     /// Largest allowed particle–particle and particle–wall overlap as a fraction of the
     /// smaller radius, in (0, 2); beyond it `step` stops with a diagnosis. Default 0.3.
@@ -569,7 +569,11 @@ impl World {
         result
     }
 
-    fn step_inner(&mut self, dt: f64) -> Result<(), Diagnosis> {
+    /// Brings the forces up to date with the present state, as the next step would do first
+    /// after particles, walls or bodies were added or changed: then what is read before the
+    /// first step (the tools' loads at t = 0, the contacts) is measured, not zero. The steps
+    /// that follow are the same, bit for bit, whether it was called or not.
+    pub fn prepare(&mut self, dt: f64) -> Result<(), Diagnosis> {
         self.check_time_step(dt)?;
         if self.stale_forces {
             let p = &mut self.particles;
@@ -578,6 +582,11 @@ impl World {
             self.compute_forces(dt, self.time)?;
             self.stale_forces = false;
         }
+        Ok(())
+    }
+
+    fn step_inner(&mut self, dt: f64) -> Result<(), Diagnosis> {
+        self.prepare(dt)?;
         let mut lap = Lap::start();
         self.kick(0.5 * dt, true);
         let moved2 = self.drift(dt)?;
@@ -834,15 +843,16 @@ impl World {
                 pos.iter_mut().for_each(|x| *x = domain.wrap(*x));
             }
         }
-        let sort_due =
-            self.config.sort_every > 0 && self.rebuilds % self.config.sort_every as u64 == 0;
-        let sorted = sort_due && self.rebuilds > 0;
+        // Sorted at the second build (the particles as added, or as loaded from a saved bed,
+        // need not be in any spatial order) and then every `sort_every` builds.
+        let every = self.config.sort_every as u64;
+        let sorted =
+            every > 0 && (self.rebuilds == 1 || (self.rebuilds > 0 && self.rebuilds % every == 0));
         self.cells
             .fit(&self.particles.pos, self.config.domain.periodic, par);
         if sorted {
             self.cells.bin_with(&self.particles.pos, par);
-            self.order.clear();
-            self.order.extend_from_slice(&self.cells.items);
+            self.cells.tiled_order(&mut self.order);
             self.apply_order();
         }
         // Tool candidates refer to slots: rebuilt when the slots changed, else kept with the

@@ -135,3 +135,36 @@ fn elastic_contact_lasts_the_hertz_time() {
         );
     }
 }
+
+/// `World::prepare` measures the forces of the state before the first step: two spheres
+/// pressed together by δ (at rest) then hold the Hertz force F = (4/3) E* √R* δ^{3/2} on each,
+/// equal and opposite, where a fresh world reads 0; and the steps that follow are the same, bit
+/// for bit, as without it.
+#[test]
+fn prepare_measures_the_forces_before_the_first_step_and_changes_no_step() {
+    let r = 0.002;
+    let delta = 2e-5;
+    let make = || {
+        let mut w = world(STIFF, hertz(0.5, 0.3, 0.0), 0.05, [false; 3]);
+        w.add_particle(DVec3::new(-r + 0.5 * delta, 0.0, 0.0), r, 0)
+            .unwrap();
+        w.add_particle(DVec3::new(r - 0.5 * delta, 0.0, 0.0), r, 0)
+            .unwrap();
+        w
+    };
+    let dt = 1e-7;
+    let mut a = make();
+    assert_eq!(a.particles().force[0], DVec3::ZERO);
+    a.prepare(dt).unwrap();
+    let f = 4.0 / 3.0 * e_star(&STIFF, &STIFF) * (0.5 * r).sqrt() * delta.powf(1.5);
+    let p = a.particles();
+    let (f0, f1) = (p.force[0], p.force[1]);
+    assert!((f0.x + f).abs() <= 1e-12 * f, "{f0} against −{f} N");
+    assert_eq!(f0, -f1);
+    assert_eq!(a.time(), 0.0);
+    let mut b = make();
+    a.run(dt, 50).unwrap();
+    b.run(dt, 50).unwrap();
+    assert_eq!(a.particles().pos, b.particles().pos);
+    assert_eq!(a.particles().vel, b.particles().vel);
+}

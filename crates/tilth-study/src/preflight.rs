@@ -98,8 +98,11 @@ impl Report {
 /// Sizes and costs of a run, from arithmetic on the scenario.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Estimate {
-    /// Particles the bed maker will insert (0 with `bed.file` or no bed).
+    /// Particles the bed maker will insert, or with `bed.file` the settled bed the spec
+    /// describes (the bin's volume at the bulk density); 0 without a bed.
     pub bed_particles: f64,
+    /// The bed is read from `bed.file`.
+    pub bed_saved: bool,
     /// Explicit particles (inline and from the CSV file).
     pub explicit_particles: usize,
     /// Triangles of the tools (estimated for the rotary tiller).
@@ -132,9 +135,14 @@ impl Estimate {
     pub fn text(&self) -> String {
         let mut t = format!("estimate: {:.0} particles", self.particles());
         if self.bed_particles > 0.0 {
+            let bed = if self.bed_saved {
+                "a saved bed of"
+            } else {
+                "the bed maker inserts"
+            };
             let _ = write!(
                 t,
-                " (the bed maker inserts ≈ {:.0}, {} explicit)",
+                " ({bed} ≈ {:.0}, {} explicit)",
                 self.bed_particles, self.explicit_particles
             );
         }
@@ -692,17 +700,23 @@ fn estimate<'a>(s: &'a Scenario, tool_triangles: f64, f: &mut Found) -> Estimate
         memory_available: available,
         ..Default::default()
     };
-    // the bed the bed maker inserts (a saved bed: its own size, read when the run loads it)
+    // the bed the bed maker inserts; a saved bed (read only when the run loads it) is counted
+    // as the settled bed its spec describes: the bin's volume at the bulk density
     let mut draw_bytes = 0.0;
-    if let Some(b) = s.bed.as_ref().filter(|b| b.file.is_none()) {
+    if let Some(b) = s.bed.as_ref() {
         if let Some(m) = s.materials.get(&b.material) {
-            let phi = FILL_SURPLUS * (b.bulk_density / m.density).max(FILL_SOLID_FRACTION);
             let volume = s.bin.size[0] * s.bin.size[1] * b.height;
             let v1 = 4.0 / 3.0 * std::f64::consts::PI * mean_cube(&b.radius);
-            e.bed_particles = (phi * volume / v1).ceil();
-            // radii are drawn up front: twice the count at the largest radius
-            let v_max = 4.0 / 3.0 * std::f64::consts::PI * b.radius.max_radius().powi(3);
-            draw_bytes = 2.0 * phi * volume / v_max * 8.0;
+            if b.file.is_some() {
+                e.bed_saved = true;
+                e.bed_particles = (b.bulk_density / m.density * volume / v1).ceil();
+            } else {
+                let phi = FILL_SURPLUS * (b.bulk_density / m.density).max(FILL_SOLID_FRACTION);
+                e.bed_particles = (phi * volume / v1).ceil();
+                // radii are drawn up front: twice the count at the largest radius
+                let v_max = 4.0 / 3.0 * std::f64::consts::PI * b.radius.max_radius().powi(3);
+                draw_bytes = 2.0 * phi * volume / v_max * 8.0;
+            }
         }
     }
     e.memory_bytes =
@@ -986,5 +1000,40 @@ pub fn provenance(
         threads: s.threads,
         scenario_sha256: record.sha256.clone(),
         inputs: record.inputs.clone(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The paper's bed drawn (≈ 1.03 × the settled count: the bed maker's surplus) and the same
+    /// bed read from a file (the bin's volume at the bulk density): within 3 % of the 284,195
+    /// particles the paper's saved bed holds, and never 0, which made the cost estimate of a run
+    /// from a saved bed read "≈ 0 s".
+    #[test]
+    fn a_saved_bed_is_counted_at_its_bulk_density() {
+        let text = crate::shipped::shipped("paper").unwrap();
+        let mut s = Scenario::from_toml_str(text, "paper").unwrap();
+        let drawn = check(&s).estimate.unwrap();
+        s.bed.as_mut().unwrap().file = Some("bed.json".into());
+        let saved = check(&s).estimate.unwrap();
+        assert!(saved.bed_saved && !drawn.bed_saved);
+        // 1150 / 1850 × 1.2 × 0.5 × 0.2 m³ / (4/3 π (4 mm)³)
+        let settled =
+            1150.0 / 1850.0 * 0.12 / (4.0 / 3.0 * std::f64::consts::PI * 0.004f64.powi(3));
+        assert!(
+            (saved.bed_particles - settled).abs() <= 1.0,
+            "{}",
+            saved.bed_particles
+        );
+        assert!((saved.bed_particles / 284_195.0 - 1.0).abs() < 0.03);
+        assert!(drawn.bed_particles > saved.bed_particles);
+        assert!(saved.run_time_s > 0.0 && saved.memory_bytes < drawn.memory_bytes);
+        assert!(
+            saved.text().contains("a saved bed of ≈"),
+            "{}",
+            saved.text()
+        );
     }
 }

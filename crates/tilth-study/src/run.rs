@@ -916,7 +916,14 @@ fn run_loop(
     let mut profile = output::RunProfile::default();
     let rule = s.sensors.response;
     let sample_every = state.sample_every();
+    // the forces of the state at the start, so that the first reading measures the loads
+    if let Err(d) = world.prepare(plan.dt) {
+        stopped = Some(d);
+    }
     loop {
+        if stopped.is_some() {
+            break;
+        }
         // Resumed from the checkpoint written at the end (killed before the summary): the last
         // reading is in the time series already; read the sensors for the summary only.
         let final_saved = state.final_done
