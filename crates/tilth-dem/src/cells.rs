@@ -6,9 +6,12 @@ use crate::error::DemError;
 use glam::DVec3;
 use rayon::prelude::*;
 
-/// Width in cells of the slabs of [`CellGrid::tiled_order`] (2 to 16 measured alike on the
-/// paper's bed; 32 slower).
+/// Widest slab of [`CellGrid::tiled_order`], in cells (2 to 16 measured alike on the paper's
+/// bed; 32 slower).
 pub(crate) const SORT_SLAB_CELLS: usize = 8;
+/// Fewest slabs of [`CellGrid::tiled_order`] before its slabs are narrowed: the force pass's
+/// reduction blocks (each at least a slab) must be many enough to run in parallel.
+pub(crate) const SORT_MIN_SLABS: usize = 16;
 
 /// A regular grid over the domain with cells at least `min_size` wide.
 #[derive(Clone, Debug, Default)]
@@ -157,14 +160,19 @@ impl CellGrid {
     }
 
     /// The particles of a binned grid in tiled cell order, for the spatial sort: the cells are
-    /// cut into slabs [`SORT_SLAB_CELLS`] wide along the axis with the most cells; slab by slab,
-    /// the cells run with that axis fastest, then the axis with the fewest cells, then the
-    /// third (each cell's particles in index order). In the plain cell order
-    /// ([`CellGrid::items`]) a cell's neighbours one layer up the slowest axis lie a whole layer
-    /// of cells further on: at paper scale (≈ 10⁶ cells) the pair pass then reads each partner
-    /// from megabytes away, beyond the core's cache. Within a slab they lie at most about
-    /// `SORT_SLAB_CELLS` × (the two other axes' cells) further, a few hundred kilobytes of
-    /// particle data. Only the particles' slots change; a function of the positions alone.
+    /// cut into slabs W cells wide along the axis with the most cells; slab by slab, the cells
+    /// run with that axis fastest, then the axis with the fewest cells, then the third (each
+    /// cell's particles in index order). In the plain cell order ([`CellGrid::items`]) a
+    /// cell's neighbours one layer up the slowest axis lie a whole layer of cells further on:
+    /// at paper scale (≈ 10⁵ cells a layer) the pair pass then reads each partner from
+    /// megabytes away, beyond the core's cache. Within a slab they lie at most about
+    /// W × (the two other axes' cells) further, a few hundred kilobytes of particle data.
+    ///
+    /// The pair pass's reduction blocks must hold a slab (a slab's last column lists partners
+    /// a slab further on), so W is [`SORT_SLAB_CELLS`] only while that leaves at least
+    /// [`SORT_MIN_SLABS`] slabs, and narrower down to 1 (the plain order with the longest axis
+    /// slowest) on small grids, whose layers fit in the cache anyway.
+    /// Only the particles' slots change; a function of the positions alone.
     pub fn tiled_order(&self, out: &mut Vec<u32>) {
         out.clear();
         let n = self.n;
@@ -173,8 +181,9 @@ impl CellGrid {
         axes.sort_by_key(|&k| std::cmp::Reverse(n[k]));
         let (a, b, c) = (axes[0], axes[1], axes[2]);
         let stride = [1usize, n[0], n[0] * n[1]];
-        for s0 in (0..n[a]).step_by(SORT_SLAB_CELLS) {
-            let s1 = (s0 + SORT_SLAB_CELLS).min(n[a]);
+        let w = (n[a] / SORT_MIN_SLABS).clamp(1, SORT_SLAB_CELLS);
+        for s0 in (0..n[a]).step_by(w) {
+            let s1 = (s0 + w).min(n[a]);
             for ib in 0..n[b] {
                 for ic in 0..n[c] {
                     let base = ib * stride[b] + ic * stride[c];
@@ -242,20 +251,28 @@ impl CellGrid {
 mod tests {
     use super::*;
 
-    /// One particle at the centre of every cell of a 40 × 6 × 10 grid, added in a scrambled
+    /// One particle at the centre of every cell of an n[0] × 6 × 10 grid, added in a scrambled
     /// order: the tiled order lists each exactly once, and a particle's face neighbours in the
-    /// same slab lie within one slab cross-section (W × 10 × 6 cells) of it, where the plain
-    /// cell order puts the neighbour one layer up the slowest axis 40 × 6 cells on.
+    /// same slab lie W × 6 ranks from it (z: the larger of the two cross axes is the slowest),
+    /// where the plain cell order puts them n[0] × 6 on. 160 cells: W = 8 (20 slabs); 40 cells:
+    /// narrowed to W = 2, keeping 20 slabs.
     #[test]
     fn tiled_order_is_a_permutation_that_keeps_slab_neighbours_close() {
-        let n = [40usize, 6, 10];
+        for (nx, w) in [(160usize, 8usize), (40, 2)] {
+            tiled_case([nx, 6, 10], w);
+        }
+    }
+
+    fn tiled_case(n: [usize; 3], w: usize) {
         let hi = DVec3::new(n[0] as f64, n[1] as f64, n[2] as f64);
         let domain = Domain::new(DVec3::ZERO, hi, [false; 3]).unwrap();
         let mut cells = CellGrid::default();
-        cells.configure(&domain, 1.0, 8 * 2400).unwrap();
+        cells
+            .configure(&domain, 1.0, 8 * n[0] * n[1] * n[2])
+            .unwrap();
         assert_eq!(cells.n, n);
         let total = n[0] * n[1] * n[2];
-        // scrambled slots: slot k holds cell (k · 7919) mod total (7919 is prime to 2400)
+        // scrambled slots: slot k holds cell (k · 7919) mod total (7919 is a prime, not a factor)
         let cell_of_slot: Vec<usize> = (0..total).map(|k| (k * 7919) % total).collect();
         let pos: Vec<DVec3> = cell_of_slot
             .iter()
@@ -279,7 +296,6 @@ mod tests {
             rank[cell_of_slot[k as usize]] = r;
         }
         let id = |x: usize, y: usize, z: usize| (z * n[1] + y) * n[0] + x;
-        let w = SORT_SLAB_CELLS;
         let bound = w * n[1] * n[2];
         let mut worst = 0usize;
         for z in 0..n[2] {
@@ -306,8 +322,6 @@ mod tests {
             worst < bound,
             "face neighbours {worst} ranks apart (bound {bound})"
         );
-        // within a slab the slowest axis is the larger of the other two (z: 10 > 6), so
-        // z-neighbours are w × 6 ranks apart, not 40 × 6 as in plain cell order
         assert_eq!(worst, w * n[1]);
     }
 }
