@@ -180,15 +180,17 @@ impl CellGrid {
         let mut axes = [0usize, 1, 2];
         axes.sort_by_key(|&k| std::cmp::Reverse(n[k]));
         let (a, b, c) = (axes[0], axes[1], axes[2]);
-        let stride = [1usize, n[0], n[0] * n[1]];
         let w = (n[a] / SORT_MIN_SLABS).clamp(1, SORT_SLAB_CELLS);
+        let mut at = [0usize; 3];
         for s0 in (0..n[a]).step_by(w) {
             let s1 = (s0 + w).min(n[a]);
             for ib in 0..n[b] {
+                at[b] = ib;
                 for ic in 0..n[c] {
-                    let base = ib * stride[b] + ic * stride[c];
+                    at[c] = ic;
                     for ia in s0..s1 {
-                        let cell = base + ia * stride[a];
+                        at[a] = ia;
+                        let cell = self.index(at);
                         let (lo, hi) = (self.start[cell] as usize, self.start[cell + 1] as usize);
                         out.extend_from_slice(&self.items[lo..hi]);
                     }

@@ -845,9 +845,8 @@ impl World {
         }
         // Sorted at the second build (the particles as added, or as loaded from a saved bed,
         // need not be in any spatial order) and then every `sort_every` builds.
-        let every = self.config.sort_every as u64;
-        let sorted =
-            every > 0 && (self.rebuilds == 1 || (self.rebuilds > 0 && self.rebuilds % every == 0));
+        let (every, k) = (self.config.sort_every as u64, self.rebuilds);
+        let sorted = every > 0 && k > 0 && (k == 1 || k % every == 0);
         self.cells
             .fit(&self.particles.pos, self.config.domain.periodic, par);
         if sorted {
