@@ -247,6 +247,7 @@ pub fn check(s: &Scenario) -> Report {
     let estimate = estimate(s, tool_triangles, &mut f);
     if stl_ok && tiller_ok {
         check_tools_in_domain(s, &mut f);
+        check_tools_near_walls(s, &mut f);
     }
     Report {
         errors: f.errors,
@@ -879,6 +880,78 @@ fn check_tools_in_domain(s: &Scenario, f: &mut Found) {
                     domain.lo.x, domain.hi.x, domain.lo.y, domain.hi.y, domain.lo.z, domain.hi.z
                 ),
             );
+        }
+    }
+}
+
+/// Narrowest gap (m) between a tool and a bin wall, in particle diameters, below which the
+/// check warns: soil bridging a gap this narrow joins the tool's clods to the wall.
+const WALL_GAP_DIAMETERS: f64 = 2.0;
+
+/// Tools that pass within [`WALL_GAP_DIAMETERS`] particle diameters of a bin wall while in the
+/// domain. Soil stuck to the tool there also touches the wall, and the adhered-mass rule (SPEC
+/// §5: clusters that touch no static geometry) then drops the whole clod — on the shipped
+/// one-unit slice (a 0.14 m bin, the shaft 5 mm from each wall) this decided most runs'
+/// response until the slice was made periodic. A warning, not an error: a real bin has walls.
+fn check_tools_near_walls(s: &Scenario, f: &mut Found) {
+    let (Ok(tools), Some(bed)) = (crate::tools::build(s), s.bed.as_ref()) else {
+        return;
+    };
+    let Ok(domain) = crate::build::domain(s) else {
+        return;
+    };
+    let limit = WALL_GAP_DIAMETERS * 2.0 * bed.radius.max_radius();
+    let end = s.time.duration;
+    let times: Vec<f64> = (0..=128).map(|k| end * k as f64 / 128.0).collect();
+    for (i, tool) in s.tools.iter().enumerate() {
+        // the smallest gap to each wall x = 0, x = L, y = 0, y = W (m) and when it occurs
+        let mut gap = [(f64::INFINITY, 0.0); 4];
+        for b in tools
+            .bodies
+            .iter()
+            .filter(|b| b.name == tool.name || b.name.starts_with(&format!("{}.", tool.name)))
+        {
+            for &t in &times {
+                let (lo, hi) = crate::tools::extent_at(b, t);
+                // only while the tool is over the bin, below the domain's top
+                let over_bin = hi.x > 0.0
+                    && lo.x < s.bin.size[0]
+                    && hi.y > 0.0
+                    && lo.y < s.bin.size[1]
+                    && lo.z < domain.hi.z;
+                if !over_bin {
+                    continue;
+                }
+                for (k, g) in [lo.x, s.bin.size[0] - hi.x, lo.y, s.bin.size[1] - hi.y]
+                    .into_iter()
+                    .enumerate()
+                {
+                    if g < gap[k].0 {
+                        gap[k] = (g, t);
+                    }
+                }
+            }
+        }
+        for (k, (g, t)) in gap.into_iter().enumerate() {
+            let axis = k / 2;
+            if domain.periodic[axis] || g >= limit {
+                continue;
+            }
+            let name = ["x", "y"][axis];
+            let at = if k % 2 == 0 { 0.0 } else { s.bin.size[axis] };
+            let remedy = if axis == 1 {
+                "a bin periodic across the rotor axis (bin.periodic = [\"y\"]) has no wall there"
+            } else {
+                "a longer bin keeps the tool clear of it"
+            };
+            f.warnings.push(format!(
+                "tools[{i}] ({}) comes within {:.1} mm of the bin wall {name} = {at} m (at \
+                 t = {t:.3} s; under {WALL_GAP_DIAMETERS} particle diameters): soil on the tool \
+                 that also touches the wall is not counted as adhered (summary: \
+                 wall_bridged_mass_kg); {remedy}",
+                tool.name,
+                1e3 * g.max(0.0)
+            ));
         }
     }
 }

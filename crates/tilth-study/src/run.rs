@@ -27,7 +27,9 @@ use crate::bed::{self, Bed, BedError};
 use crate::build;
 use crate::output::{self, FrameSet, MeshFrame, OutputError, ParticleFrame, Summary, TimeSeries};
 use crate::scenario::{ResponseRule, Scenario};
-use crate::sensors::adhesion::{marked_mass, ClusterFinder, TOUCHES_STATIC, TOUCHES_TOOL};
+use crate::sensors::adhesion::{
+    marked_mass, ClusterFinder, TOUCHES_FLOOR, TOUCHES_TOOL, TOUCHES_WALL,
+};
 use crate::zones::Zones;
 
 /// How to run.
@@ -112,6 +114,12 @@ struct LoopState {
     /// Start of the run's first invocation, seconds since the Unix epoch.
     #[serde(default)]
     started_unix_s: u64,
+    /// The tools' total load (N) summed over the steps since the last reading, and their
+    /// count: the next reading's mean load (a run stopped between readings resumes the sum).
+    #[serde(default)]
+    load_sum_n: [f64; 3],
+    #[serde(default)]
+    load_steps: u64,
 }
 
 impl LoopState {
@@ -214,10 +222,26 @@ fn plan(s: &Scenario, world: &mut World) -> Result<Plan, RunError> {
         }
     }
     let domain_top = world.config().domain.hi.z;
+    // the highest a tool reaches over the run (m), sampled along its schedule: a tool lifted
+    // clear of the bed stays in the pictures with the soil on it
+    let tool_top = (0..=64)
+        .map(|k| s.time.duration * k as f64 / 64.0)
+        .flat_map(|t| {
+            world
+                .bodies()
+                .iter()
+                .map(move |b| crate::tools::extent_at(b, t).1.z)
+        })
+        .fold(f64::NEG_INFINITY, f64::max);
     let view = (
         (0.0, s.bin.size[0]),
         // tall enough for a tiller lifted out of the bed with the soil on it
-        (0.0, domain_top.min(s.bin.size[2] * 5.0).max(s.bin.size[2])),
+        (
+            0.0,
+            domain_top
+                .min((s.bin.size[2] * 5.0).max(tool_top + 0.02))
+                .max(s.bin.size[2]),
+        ),
     );
     let zones = match s.zones.layout.as_str() {
         "paper" => {
@@ -283,6 +307,12 @@ struct Reading {
     adhered_mass: f64,
     contact_mass: f64,
     shell_mass: f64,
+    /// Soil on the tool left out of `adhered_mass` because it also touches a wall, kg.
+    wall_bridged_mass: f64,
+    /// The tools' load along gravity over g, kg, from their load averaged over every step since
+    /// the last reading (a balance's reading: a contact chattering from step to step, sampled
+    /// every even number of steps, would otherwise always be caught in one phase).
+    weighed_mass: f64,
     adhered_by_part: Vec<u64>,
     adhered_by_region: Vec<u64>,
     force: DVec3,
@@ -301,10 +331,29 @@ struct Reading {
     adhered: Vec<bool>,
 }
 
-fn read_sensors(world: &World, plan: &Plan, finder: &mut ClusterFinder) -> Reading {
+/// The sensors now. `mean_load`: the tools' total load (N) averaged over the steps since the
+/// last reading, `None` before the first step (then the present load is used).
+fn read_sensors(
+    world: &World,
+    plan: &Plan,
+    finder: &mut ClusterFinder,
+    mean_load: Option<DVec3>,
+) -> Reading {
     let p = world.particles();
     let n = p.len();
     let mut flags = vec![0u8; n];
+    // the bin's floor (`Wall::bin` names it) carries the bed; every other static surface is a wall
+    let wall_flag: Vec<u8> = world
+        .walls()
+        .iter()
+        .map(|w| {
+            if w.name == "floor" {
+                TOUCHES_FLOOR
+            } else {
+                TOUCHES_WALL
+            }
+        })
+        .collect();
     let contacts = world.contacts();
     let mut edges = Vec::new();
     for c in &contacts {
@@ -313,7 +362,7 @@ fn read_sensors(world: &World, plan: &Plan, finder: &mut ClusterFinder) -> Readi
         }
         match c.other {
             Other::Particle { slot, .. } => edges.push((c.slot_i as u32, slot as u32)),
-            Other::Wall(_) => flags[c.slot_i] |= TOUCHES_STATIC,
+            Other::Wall(w) => flags[c.slot_i] |= wall_flag[w],
         }
     }
     for c in world.body_contacts() {
@@ -325,6 +374,8 @@ fn read_sensors(world: &World, plan: &Plan, finder: &mut ClusterFinder) -> Readi
     finder.adhered(&flags, edges.iter().copied(), &mut adhered);
     let mut loose = Vec::new();
     finder.airborne(&mut loose);
+    let mut bridged = Vec::new();
+    finder.wall_bridged(&mut bridged);
     let (mut m_loose, mut mv2) = (0.0, 0.0);
     for i in 0..n {
         if adhered[i] || loose[i] {
@@ -412,6 +463,12 @@ fn read_sensors(world: &World, plan: &Plan, finder: &mut ClusterFinder) -> Readi
     plan.zones
         .occupancy(p.pos.iter().map(|x| x.to_array()), &mut occupancy);
     let force: DVec3 = world.bodies().iter().map(|b| b.force()).sum();
+    let g = world.config().gravity;
+    let weighed_mass = if g.length_squared() > 0.0 {
+        mean_load.unwrap_or(force).dot(g) / g.length_squared()
+    } else {
+        0.0
+    };
     let torque_axis = plan
         .rotor
         .map_or(0.0, |(b, axis)| world.bodies()[b].torque().dot(axis));
@@ -420,6 +477,8 @@ fn read_sensors(world: &World, plan: &Plan, finder: &mut ClusterFinder) -> Readi
         adhered_mass: marked_mass(&p.mass, &adhered),
         contact_mass: marked_mass(&p.mass, &touching),
         shell_mass: marked_mass(&p.mass, &in_shell),
+        wall_bridged_mass: marked_mass(&p.mass, &bridged),
+        weighed_mass,
         adhered_by_part,
         adhered_by_region,
         force,
@@ -460,6 +519,8 @@ fn row(world: &World, r: &Reading) -> Vec<f64> {
         r.max_overlap_ratio,
         r.asleep as f64,
         r.loose_speed,
+        r.wall_bridged_mass,
+        r.weighed_mass,
     ]);
     v
 }
@@ -750,6 +811,8 @@ pub fn run(s: &Scenario, opts: &RunOptions, obs: &mut dyn Observer) -> Result<Su
         rest_since_s: None,
         final_done: false,
         started_unix_s: ctx.invocation_unix_s,
+        load_sum_n: [0.0; 3],
+        load_steps: 0,
     };
     series = TimeSeries::create(dir.join("timeseries.csv"), &columns(&p))?;
     frames = if s.output.vtk {
@@ -818,15 +881,24 @@ fn save_outputs(
 }
 
 /// The response by the scenario's rule (`[sensors.response]`) and how it was read: the
-/// record and the (adhered, contact, shell) masses in kg. The breakdowns stay those of the last
-/// reading `r` at time `t` (s).
+/// record and the (adhered, contact, shell, weighed) masses in kg. The breakdowns stay those of
+/// the last reading `r` at time `t` (s).
+///
+/// The weighed mass is what a balance holding the tools reads: the soil's force on the tools
+/// along gravity over g, m = F·ĝ / |g|, each reading's load averaged over the steps since the
+/// one before, and the readings averaged over the final window whatever the rule (a force rings
+/// with the contacts' vibration). At rest it is the
+/// mass the tools carry — the whole of a clod hanging from them, the share of one that also
+/// leans on a wall or on the bed — so, unlike the cluster rule, it does not drop a clod that
+/// touches static geometry. It means that only once the tools are out of the bed and the soil
+/// is at rest; 0 without gravity.
 fn read_response(
     s: &Scenario,
     state: &LoopState,
     t: f64,
     r: &Reading,
     series: &Path,
-) -> Result<(output::ResponseRecord, [f64; 3]), RunError> {
+) -> Result<(output::ResponseRecord, [f64; 4]), RunError> {
     let spec = s.sensors.response;
     let last = [r.adhered_mass, r.contact_mass, r.shell_mass];
     let table = output::read_time_series(series)?;
@@ -853,16 +925,18 @@ fn read_response(
         (Some(a), Some(b)) => b[cols[0]] - a[cols[0]],
         _ => 0.0,
     };
+    let mean = |c: usize| window.iter().map(|row| row[c]).sum::<f64>() / window.len() as f64;
+    // (a series written before the column existed: the last reading's)
+    let weighed = match table.column("weighed_mass_kg") {
+        Some(c) if !window.is_empty() => mean(c),
+        _ => r.weighed_mass,
+    };
     let (masses, readings) = match spec.rule {
-        ResponseRule::FinalMean if !window.is_empty() => {
-            let mean =
-                |c: usize| window.iter().map(|row| row[c]).sum::<f64>() / window.len() as f64;
-            (
-                [mean(cols[0]), mean(cols[1]), mean(cols[2])],
-                window.len() as u64,
-            )
-        }
-        _ => (last, 1),
+        ResponseRule::FinalMean if !window.is_empty() => (
+            [mean(cols[0]), mean(cols[1]), mean(cols[2]), weighed],
+            window.len() as u64,
+        ),
+        _ => ([last[0], last[1], last[2], weighed], 1),
     };
     let at_rest = state
         .rest_since_s
@@ -929,7 +1003,7 @@ fn run_loop(
         let final_saved = state.final_done
             || (state.next_save > 0 && (state.next_save - 1) * state.save_every >= end);
         if final_saved && world.steps() >= end {
-            last_reading = Some(read_sensors(world, &plan, &mut finder));
+            last_reading = Some(read_sensors(world, &plan, &mut finder, None));
             break;
         }
         // Save k (frames) happens after k · save_every steps, reading k after k · sample_every;
@@ -939,7 +1013,10 @@ fn run_loop(
         let sample_step = (state.next_sample * sample_every).min(end);
         if now == save_step || now == sample_step {
             let t0 = Instant::now();
-            let r = read_sensors(world, &plan, &mut finder);
+            let mean_load = (state.load_steps > 0)
+                .then(|| DVec3::from_array(state.load_sum_n) / state.load_steps as f64);
+            (state.load_sum_n, state.load_steps) = ([0.0; 3], 0);
+            let r = read_sensors(world, &plan, &mut finder, mean_load);
             let t1 = Instant::now();
             profile.sensors_s += (t1 - t0).as_secs_f64();
             series.append(&row(world, &r))?;
@@ -1015,8 +1092,18 @@ fn run_loop(
             }
             chunk = chunk.min(m - done);
         }
-        if let Err(d) = world.run(plan.dt, chunk) {
-            stopped = Some(d);
+        // step by step, summing the tools' load for the next reading's mean
+        let mut sum = DVec3::from_array(state.load_sum_n);
+        for _ in 0..chunk {
+            if let Err(d) = world.step(plan.dt) {
+                stopped = Some(d);
+                break;
+            }
+            sum += world.bodies().iter().map(|b| b.force()).sum::<DVec3>();
+            state.load_steps += 1;
+        }
+        state.load_sum_n = sum.to_array();
+        if stopped.is_some() {
             break;
         }
     }
@@ -1059,6 +1146,9 @@ fn run_loop(
         summary.responses.adhered_mass_kg = masses[0];
         summary.responses.contact_mass_kg = masses[1];
         summary.responses.shell_mass_kg = masses[2];
+        summary.responses.weighed_mass_kg = masses[3];
+        // the last reading's (the response's under the at-rest and end rules)
+        summary.responses.wall_bridged_mass_kg = r.wall_bridged_mass;
         for (name, &c) in plan.part_names.iter().zip(&r.adhered_by_part) {
             summary.responses.adhered_by_part.insert(name.clone(), c);
         }

@@ -193,3 +193,17 @@ fn middle(v: [f64; 3]) -> f64 {
     v.sort_by(f64::total_cmp);
     v[1]
 }
+
+/// The box (lo, hi) (m) the body's vertices span in the world at time `t` (s): exact for the
+/// posed mesh, not the box of a rotated box.
+pub fn extent_at(body: &Body, t: f64) -> (DVec3, DVec3) {
+    let pose = body.pose_at(t);
+    body.parts
+        .iter()
+        .flat_map(|p| p.mesh.vertices())
+        .map(|v| pose.transform_point(*v))
+        .fold(
+            (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)),
+            |(lo, hi), w| (lo.min(w), hi.max(w)),
+        )
+}

@@ -105,6 +105,8 @@ fn standard_columns_follow_spec_section_5() {
         "max_overlap_ratio",
         "asleep_particles",
         "loose_soil_rms_speed_m_s",
+        "wall_bridged_mass_kg",
+        "weighed_mass_kg",
     ];
     assert_eq!(c, want);
 }
@@ -275,6 +277,8 @@ fn summary() -> Summary {
         adhered_mass_kg: 3.29164,
         contact_mass_kg: 1.25,
         shell_mass_kg: 3.5,
+        weighed_mass_kg: 3.3,
+        wall_bridged_mass_kg: 0.25,
         adhered_count: 3425,
         adhered_by_part: [("blades".to_string(), 3000), ("holders".to_string(), 425)].into(),
         adhered_by_region: [

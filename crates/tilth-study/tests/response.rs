@@ -102,6 +102,13 @@ fn at_rest_reads_the_adhered_soil_once_it_has_stopped_moving_and_ends_the_run() 
     assert!(t.rows.iter().any(|row| row[ct] < 0.32 && row[cs] > 0.01));
     // at rest, the adhered mass no longer changes: the drift over the window is 0
     assert_eq!(r.adhered_mass_drift_kg, 0.0);
+    // statics: the plate carries the weight of the soil hanging from it, nothing else (the
+    // fallen soil lies on the floor), so the balance reading is the adhered cluster's mass
+    let (w, a) = (sum.responses.weighed_mass_kg, sum.responses.adhered_mass_kg);
+    assert!(
+        a > 0.0 && (w - a).abs() < 0.01 * a,
+        "weighed {w} kg, adhered {a} kg"
+    );
 }
 
 #[test]
@@ -168,4 +175,51 @@ fn an_at_rest_run_interrupted_while_the_soil_settles_resumes_to_the_same_reading
         std::fs::read(d.join("timeseries.csv")).unwrap(),
         std::fs::read(dw.join("timeseries.csv")).unwrap()
     );
+}
+
+/// SPEC §5: an adhered cluster touches no static geometry. The `tiny` block resting on its
+/// plate (before the turn-over at 0.02 s), with the bin's wall y = W moved to touch the block's
+/// outer row and the plate moving 0.5 mm towards it: the block touches the tool and a wall, so
+/// it is not adhered but wall-bridged. With that axis periodic (no wall) or
+/// the wall far off, the same block is adhered.
+#[test]
+fn a_block_on_the_tool_that_leans_on_a_wall_is_wall_bridged_not_adhered() {
+    let block = |width: f64, periodic: bool, name: &str| {
+        let text = shipped("tiny")
+            .unwrap()
+            .replace("duration = 0.4", "duration = 0.005")
+            .replace("save_interval = 0.05", "save_interval = 0.005")
+            .replace(
+                "[[tools.motion]]            # turn over",
+                "[[tools.motion]]\nstart = 0.0\nend = 0.005\nvelocity = [0.0, 0.1, 0.0]\n\n\
+                 [[tools.motion]]            # turn over",
+            );
+        let mut s = Scenario::from_toml_str(&text, "tiny").unwrap();
+        s.output.pictures.clear();
+        // the outer row's centres at y = 0.17352 m, R = 4 mm: a wall at 0.17752 m touches it
+        s.bin.size[1] = width;
+        if periodic {
+            s.bin.periodic = vec!["y".into()];
+        }
+        let (sum, _) = go(&s, name);
+        sum.responses
+    };
+    let mass = 1850.0 * 4.0 / 3.0 * std::f64::consts::PI * 0.004f64.powi(3);
+    let all = 98.0 * mass;
+    let near = block(0.17752, false, "response_wall_bridged");
+    assert_eq!(near.adhered_mass_kg, 0.0, "{near:?}");
+    assert!(
+        (near.wall_bridged_mass_kg - all).abs() < 1e-9 * all,
+        "{near:?}"
+    );
+    for (r, what) in [
+        (block(0.17752, true, "response_wall_periodic"), "periodic"),
+        (block(0.3, false, "response_wall_far"), "wall far"),
+    ] {
+        assert!(
+            (r.adhered_mass_kg - all).abs() < 1e-9 * all,
+            "{what}: {r:?}"
+        );
+        assert_eq!(r.wall_bridged_mass_kg, 0.0, "{what}: {r:?}");
+    }
 }

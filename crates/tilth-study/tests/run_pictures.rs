@@ -72,3 +72,37 @@ fn the_animation_has_a_frame_per_save_and_can_be_switched_off() {
     // The time-series plots are still drawn.
     assert!(pics.join("adhered_mass.png").is_file());
 }
+
+/// A tool lifted above the usual view (five bin heights) stays in the pictures: `tiny` with its
+/// plate raised 0.16 m at the end (to ≈ 0.26 m, over the 0.25 m view) draws a taller side view.
+#[test]
+fn a_tool_lifted_above_the_usual_view_stays_in_the_pictures() {
+    let still = "pictures = [0.4]\nanimation = false";
+    let (d, _) = tiny_run("pictures-level", still);
+    let (_, level) = image::image_dimensions(d.join("pictures/side_t0.400s.png")).unwrap();
+    let text = tilth_study::shipped::shipped("tiny")
+        .unwrap()
+        .replacen(
+            "[[particles]]",
+            "[[tools.motion]]\nstart = 0.32\nend = 0.4\nvelocity = [0.0, 0.0, 2.0]\n\n[[particles]]",
+            1,
+        )
+        .replace(
+            "[output]\nvtk = false",
+            &format!("[output]\nvtk = false\n{still}"),
+        );
+    let s = Scenario::from_toml_str(&text, "tiny").unwrap();
+    let d = Path::new(env!("CARGO_TARGET_TMPDIR")).join("pictures-lifted");
+    let _ = std::fs::remove_dir_all(&d);
+    let opts = RunOptions {
+        out_dir: d.clone(),
+        ..Default::default()
+    };
+    assert!(run(&s, &opts, &mut Quiet).unwrap().finished);
+    let (_, lifted) = image::image_dimensions(d.join("pictures/side_t0.400s.png")).unwrap();
+    // ≈ 32 mm more of world drawn at ≈ 0.3 mm a pixel
+    assert!(
+        lifted > level + 50,
+        "lifted {lifted} px tall, level {level} px"
+    );
+}

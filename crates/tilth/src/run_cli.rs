@@ -169,6 +169,18 @@ pub fn run_cmd(args: RunArgs) -> anyhow::Result<()> {
                 "adhered mass {:.6} kg ({} particles), contact mass {:.6} kg",
                 r.adhered_mass_kg, r.adhered_count, r.contact_mass_kg
             );
+            println!(
+                "  weighed on the tools {:.6} kg (their load along gravity over g, the final \
+                 window's mean)",
+                r.weighed_mass_kg
+            );
+            if r.wall_bridged_mass_kg > 0.0 {
+                println!(
+                    "  not counted: {:.6} kg on the tool in clods that also touch a bin wall \
+                     (wall_bridged_mass_kg; a periodic bin axis has no walls)",
+                    r.wall_bridged_mass_kg
+                );
+            }
             if !r.adhered_by_part.is_empty() {
                 let parts: Vec<String> = r
                     .adhered_by_part

@@ -543,3 +543,29 @@ fn doe_tables_whose_response_is_a_factor_or_whose_levels_are_outside_the_design_
         &["column `A`", "61.55", "--units actual"],
     );
 }
+
+/// The default tiller runs 5 mm from the walls of its 0.14 m bin: the check warns that soil
+/// bridging that gap is not counted as adhered, and says nothing of those walls once the bin is
+/// periodic across the rotor axis.
+#[test]
+fn a_tool_a_few_millimetres_from_a_wall_is_warned_of_and_a_periodic_axis_has_no_wall() {
+    let d = tmp("wall-gap");
+    let walled = shipped("default");
+    assert!(walled.contains("size = [0.58, 0.14, 0.2]"));
+    std::fs::write(d.join("walled.toml"), &walled).unwrap();
+    let out = ok(&tilth(&d, &["scenario", "check", "walled.toml"]));
+    for wall in ["bin wall y = 0 m", "bin wall y = 0.14 m"] {
+        assert!(
+            out.contains(&format!("within 5.0 mm of the {wall}")),
+            "{out}"
+        );
+    }
+    assert!(out.contains("wall_bridged_mass_kg"), "{out}");
+    let periodic = walled.replace(
+        "size = [0.58, 0.14, 0.2]",
+        "size = [0.58, 0.14, 0.2]\nperiodic = [\"y\"]",
+    );
+    std::fs::write(d.join("periodic.toml"), periodic).unwrap();
+    let out = ok(&tilth(&d, &["scenario", "check", "periodic.toml"]));
+    assert!(!out.contains("bin wall y ="), "{out}");
+}

@@ -21,6 +21,17 @@ pub struct Responses {
     pub contact_mass_kg: f64,
     /// Mass of the particles whose surface lies within the shell distance of the tool, kg.
     pub shell_mass_kg: f64,
+    /// What a balance holding the tools reads, kg: the soil's force on the tools along gravity
+    /// over g, averaged over the final window (`response.window_s`). At rest and out of the
+    /// bed, the mass the tools carry, including the share of clods that also lean on a wall or
+    /// the bed.
+    #[serde(default)]
+    pub weighed_mass_kg: f64,
+    /// Mass of the clusters on the tool that also touch a bin wall (not the floor), kg: soil
+    /// stuck to the tool that `adhered_mass_kg` leaves out (SPEC §5: adhered clusters touch no
+    /// static geometry). Large where a tool runs close to a wall; 0 in a periodic slice.
+    #[serde(default)]
+    pub wall_bridged_mass_kg: f64,
     /// Number of adhered particles.
     pub adhered_count: u64,
     /// Adhered particles by nearest tool part (`shaft`, `holders`, `blades`, …).
@@ -203,6 +214,8 @@ impl Summary {
             ("responses.adhered_mass_kg", r.adhered_mass_kg),
             ("responses.contact_mass_kg", r.contact_mass_kg),
             ("responses.shell_mass_kg", r.shell_mass_kg),
+            ("responses.weighed_mass_kg", r.weighed_mass_kg),
+            ("responses.wall_bridged_mass_kg", r.wall_bridged_mass_kg),
         ];
         for (field, v) in fields {
             if !v.is_finite() {

@@ -24,7 +24,10 @@ const WHAT: &str = "time series";
 /// The SPEC §5 columns, in order: `time_s`, `adhered_mass_kg`, `contact_mass_kg`,
 /// `shell_mass_kg`, `adhered_<part>` per tool part, `adhered_<region>` per blade region,
 /// `adhered_<zone>` and then `occupancy_<zone>` per zone, `force_x_N`, `force_y_N`, `force_z_N`,
-/// `torque_axis_Nm`, `power_W`, `kinetic_energy_J`, `contacts`, `max_overlap_ratio`.
+/// `torque_axis_Nm`, `power_W`, `kinetic_energy_J`, `contacts`, `max_overlap_ratio`, then
+/// `asleep_particles`, `loose_soil_rms_speed_m_s` (m/s), `wall_bridged_mass_kg` (soil on the
+/// tool left out of the adhered mass because it also touches a wall) and `weighed_mass_kg` (the
+/// tools' load along gravity over g, averaged over the steps since the reading before).
 /// Counts are numbers of particles; `max_overlap_ratio` is the largest overlap / radius;
 /// `contacts` counts particle–particle and particle–wall contacts with a non-zero normal force
 /// (not particle–tool contacts).
@@ -53,6 +56,8 @@ pub fn standard_columns(parts: &[&str], regions: &[&str], zones: &[&str]) -> Vec
             "max_overlap_ratio",
             "asleep_particles",
             "loose_soil_rms_speed_m_s",
+            "wall_bridged_mass_kg",
+            "weighed_mass_kg",
         ]
         .map(String::from),
     );

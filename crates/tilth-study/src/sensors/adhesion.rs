@@ -5,11 +5,21 @@
 //! A cluster resting on the floor is part of the bed, however it touches the tool; a clod stuck
 //! to a blade and the particles stuck to that clod are adhered. `contact_mass` is the mass of
 //! the particles in direct contact with the tool.
+//!
+//! `wall_bridged_mass` is the mass of the clusters that touch the tool and a bin wall but not
+//! the floor: soil stuck to the tool that the rule above does not count because it also leans
+//! on a wall. Where a tool runs a few millimetres from a wall (a bin slice as wide as the tool)
+//! one particle bridging the gap drops a whole clod from `adhered_mass`, so this mass says how
+//! much of the response the walls decide; a periodic axis has no walls to bridge.
 
 /// Per-particle contact flags (bit set).
 pub const TOUCHES_TOOL: u8 = 1;
-/// The particle touches static geometry (floor, walls).
-pub const TOUCHES_STATIC: u8 = 2;
+/// The particle touches the floor of the bin.
+pub const TOUCHES_FLOOR: u8 = 2;
+/// The particle touches static geometry other than the floor (the bin's walls).
+pub const TOUCHES_WALL: u8 = 4;
+/// The particle touches static geometry (floor or walls).
+pub const TOUCHES_STATIC: u8 = TOUCHES_FLOOR | TOUCHES_WALL;
 
 /// Reusable buffers of the cluster search (no allocation after the first call of a size).
 #[derive(Default, Debug)]
@@ -76,6 +86,18 @@ impl ClusterFinder {
         }));
     }
 
+    /// After [`ClusterFinder::adhered`]: marks in `bridged[i]` the particles of clusters that
+    /// touch the tool and a wall ([`TOUCHES_WALL`]) but not the floor — soil on the tool that
+    /// `adhered` leaves out because it also touches a wall.
+    pub fn wall_bridged(&mut self, bridged: &mut Vec<bool>) {
+        let n = self.parent.len();
+        bridged.clear();
+        bridged.extend((0..n).map(|i| {
+            let r = self.find(i as u32) as usize;
+            self.root_flags[r] & (TOUCHES_TOOL | TOUCHES_STATIC) == TOUCHES_TOOL | TOUCHES_WALL
+        }));
+    }
+
     /// After [`ClusterFinder::adhered`]: marks in `airborne[i]` the particles of clusters that
     /// touch neither the tool nor static geometry (soil in flight, clods falling off the tool).
     pub fn airborne(&mut self, airborne: &mut Vec<bool>) {
@@ -135,6 +157,31 @@ mod tests {
             air,
             vec![false, false, false, false, false, false, true, false, false]
         );
+    }
+
+    #[test]
+    fn a_clod_leaning_on_a_wall_is_bridged_and_one_on_the_floor_is_bed() {
+        // 0-1-2 on the tool at 0, leaning on a wall at 2; 3-4 on the tool at 3, a wall at 4 and
+        // the floor at 4 (bed); 5-6 on the tool, free; 7 on a wall only.
+        let flags = [
+            TOUCHES_TOOL,
+            0,
+            TOUCHES_WALL,
+            TOUCHES_TOOL,
+            TOUCHES_WALL | TOUCHES_FLOOR,
+            TOUCHES_TOOL,
+            0,
+            TOUCHES_WALL,
+        ];
+        let edges = [(0, 1), (1, 2), (3, 4), (5, 6)];
+        let mut f = ClusterFinder::default();
+        let (mut adh, mut br) = (Vec::new(), Vec::new());
+        f.adhered(&flags, edges.iter().copied(), &mut adh);
+        f.wall_bridged(&mut br);
+        assert_eq!(adh, [false, false, false, false, false, true, true, false]);
+        assert_eq!(br, [true, true, true, false, false, false, false, false]);
+        // a clod is either adhered, bridged or neither
+        assert!(adh.iter().zip(&br).all(|(a, b)| !(a & b)));
     }
 
     #[test]
