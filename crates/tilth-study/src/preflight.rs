@@ -944,13 +944,16 @@ fn check_tools_near_walls(s: &Scenario, f: &mut Found) {
             } else {
                 "a longer bin keeps the tool clear of it"
             };
+            let how = if g < 0.0 {
+                format!("reaches {:.1} mm through", -1e3 * g)
+            } else {
+                format!("comes within {:.1} mm of", 1e3 * g)
+            };
             f.warnings.push(format!(
-                "tools[{i}] ({}) comes within {:.1} mm of the bin wall {name} = {at} m (at \
-                 t = {t:.3} s; under {WALL_GAP_DIAMETERS} particle diameters): soil on the tool \
-                 that also touches the wall is not counted as adhered (summary: \
-                 wall_bridged_mass_kg); {remedy}",
-                tool.name,
-                1e3 * g.max(0.0)
+                "tools[{i}] ({}) {how} the bin wall {name} = {at} m (at t = {t:.3} s; under \
+                 {WALL_GAP_DIAMETERS} particle diameters): soil on the tool that also touches \
+                 the wall is not counted as adhered (summary: wall_bridged_mass_kg); {remedy}",
+                tool.name
             ));
         }
     }

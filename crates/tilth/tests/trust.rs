@@ -544,9 +544,9 @@ fn doe_tables_whose_response_is_a_factor_or_whose_levels_are_outside_the_design_
     );
 }
 
-/// The default tiller runs 5 mm from the walls of its 0.14 m bin: the check warns that soil
-/// bridging that gap is not counted as adhered, and says nothing of those walls once the bin is
-/// periodic across the rotor axis.
+/// The default tiller runs 5 mm from the walls of its 0.14 m bin, and its dragging plate starts
+/// through the back wall: the check warns that soil bridging to a wall is not counted as
+/// adhered, and says nothing of the side walls once the bin is periodic across the rotor axis.
 #[test]
 fn a_tool_a_few_millimetres_from_a_wall_is_warned_of_and_a_periodic_axis_has_no_wall() {
     let d = tmp("wall-gap");
@@ -561,6 +561,8 @@ fn a_tool_a_few_millimetres_from_a_wall_is_warned_of_and_a_periodic_axis_has_no_
         );
     }
     assert!(out.contains("wall_bridged_mass_kg"), "{out}");
+    // the dragging plate starts 0.48 m behind the rotor axis at x = 0.25 m: through the back wall
+    assert!(out.contains("mm through the bin wall x = 0 m"), "{out}");
     let periodic = walled.replace(
         "size = [0.58, 0.14, 0.2]",
         "size = [0.58, 0.14, 0.2]\nperiodic = [\"y\"]",
