@@ -570,4 +570,7 @@ fn a_tool_a_few_millimetres_from_a_wall_is_warned_of_and_a_periodic_axis_has_no_
     std::fs::write(d.join("periodic.toml"), periodic).unwrap();
     let out = ok(&tilth(&d, &["scenario", "check", "periodic.toml"]));
     assert!(!out.contains("bin wall y ="), "{out}");
+    // the shipped calibration slice: periodic, and long enough for the dragging plate
+    let out = ok(&tilth(&d, &["scenario", "check", "calibration"]));
+    assert!(!out.contains("bin wall"), "{out}");
 }
