@@ -814,6 +814,20 @@ fn estimate<'a>(s: &'a Scenario, tool_triangles: f64, f: &mut Found) -> Estimate
     e
 }
 
+/// The bodies built for the scenario's tool `name`: one named `name`, or several named
+/// `name.<body>` (the rotary tiller's rotor and frame).
+fn bodies_of<'a>(
+    tools: &'a crate::tools::Tools,
+    name: &'a str,
+) -> impl Iterator<Item = &'a tilth_dem::bodies::Body> {
+    tools.bodies.iter().filter(move |b| {
+        b.name == name
+            || b.name
+                .strip_prefix(name)
+                .is_some_and(|r| r.starts_with('.'))
+    })
+}
+
 /// Tools that stay outside the domain for the whole run.
 fn check_tools_in_domain(s: &Scenario, f: &mut Found) {
     let Ok(tools) = crate::tools::build(s) else {
@@ -828,11 +842,7 @@ fn check_tools_in_domain(s: &Scenario, f: &mut Found) {
         for seg in &tool.motion {
             times.extend([seg.start, seg.end].into_iter().filter(|t| *t <= end));
         }
-        let bodies: Vec<_> = tools
-            .bodies
-            .iter()
-            .filter(|b| b.name == tool.name || b.name.starts_with(&format!("{}.", tool.name)))
-            .collect();
+        let bodies: Vec<_> = bodies_of(&tools, &tool.name).collect();
         if bodies.is_empty() {
             continue;
         }
@@ -906,11 +916,7 @@ fn check_tools_near_walls(s: &Scenario, f: &mut Found) {
     for (i, tool) in s.tools.iter().enumerate() {
         // the smallest gap to each wall x = 0, x = L, y = 0, y = W (m) and when it occurs
         let mut gap = [(f64::INFINITY, 0.0); 4];
-        for b in tools
-            .bodies
-            .iter()
-            .filter(|b| b.name == tool.name || b.name.starts_with(&format!("{}.", tool.name)))
-        {
+        for b in bodies_of(&tools, &tool.name) {
             for &t in &times {
                 let (lo, hi) = crate::tools::extent_at(b, t);
                 // only while the tool is over the bin, below the domain's top

@@ -164,6 +164,9 @@ struct Plan {
     region_names: Vec<String>,
     /// Steel surface area of each region over all parts and bodies (m², both faces of a plate).
     region_area: Vec<f64>,
+    /// Per wall of the world, the flag a particle touching it gets: the bin's floor
+    /// (`Wall::bin` names it `floor`) carries the bed; every other static surface is a wall.
+    wall_flags: Vec<u8>,
     /// Body whose torque about its rotation axis is reported (the rotor), and that axis.
     rotor: Option<(usize, DVec3)>,
     shell_distance: f64,
@@ -261,7 +264,19 @@ fn plan(s: &Scenario, world: &mut World) -> Result<Plan, RunError> {
     let zone_names = zones.boxes.iter().map(|b| b.name.clone()).collect();
     let mut pictures = s.output.pictures.clone();
     pictures.sort_by(f64::total_cmp);
+    let wall_flags = world
+        .walls()
+        .iter()
+        .map(|w| {
+            if w.name == "floor" {
+                TOUCHES_FLOOR
+            } else {
+                TOUCHES_WALL
+            }
+        })
+        .collect();
     Ok(Plan {
+        wall_flags,
         dt: ts.dt,
         rayleigh: ts.rayleigh,
         fraction: ts.fraction,
@@ -342,18 +357,6 @@ fn read_sensors(
     let p = world.particles();
     let n = p.len();
     let mut flags = vec![0u8; n];
-    // the bin's floor (`Wall::bin` names it) carries the bed; every other static surface is a wall
-    let wall_flag: Vec<u8> = world
-        .walls()
-        .iter()
-        .map(|w| {
-            if w.name == "floor" {
-                TOUCHES_FLOOR
-            } else {
-                TOUCHES_WALL
-            }
-        })
-        .collect();
     let contacts = world.contacts();
     let mut edges = Vec::new();
     for c in &contacts {
@@ -362,7 +365,7 @@ fn read_sensors(
         }
         match c.other {
             Other::Particle { slot, .. } => edges.push((c.slot_i as u32, slot as u32)),
-            Other::Wall(w) => flags[c.slot_i] |= wall_flag[w],
+            Other::Wall(w) => flags[c.slot_i] |= plan.wall_flags[w],
         }
     }
     for c in world.body_contacts() {

@@ -79,10 +79,16 @@ impl ClusterFinder {
             let r = self.find(i as u32) as usize;
             self.root_flags[r] |= f;
         }
-        adhered.clear();
-        adhered.extend((0..n).map(|i| {
+        self.mark(TOUCHES_TOOL, adhered);
+    }
+
+    /// Marks in `out[i]` the particles whose cluster's tool and static flags are exactly `want`.
+    fn mark(&mut self, want: u8, out: &mut Vec<bool>) {
+        let n = self.parent.len();
+        out.clear();
+        out.extend((0..n).map(|i| {
             let r = self.find(i as u32) as usize;
-            self.root_flags[r] & (TOUCHES_TOOL | TOUCHES_STATIC) == TOUCHES_TOOL
+            self.root_flags[r] & (TOUCHES_TOOL | TOUCHES_STATIC) == want
         }));
     }
 
@@ -90,23 +96,13 @@ impl ClusterFinder {
     /// touch the tool and a wall ([`TOUCHES_WALL`]) but not the floor — soil on the tool that
     /// `adhered` leaves out because it also touches a wall.
     pub fn wall_bridged(&mut self, bridged: &mut Vec<bool>) {
-        let n = self.parent.len();
-        bridged.clear();
-        bridged.extend((0..n).map(|i| {
-            let r = self.find(i as u32) as usize;
-            self.root_flags[r] & (TOUCHES_TOOL | TOUCHES_STATIC) == TOUCHES_TOOL | TOUCHES_WALL
-        }));
+        self.mark(TOUCHES_TOOL | TOUCHES_WALL, bridged);
     }
 
     /// After [`ClusterFinder::adhered`]: marks in `airborne[i]` the particles of clusters that
     /// touch neither the tool nor static geometry (soil in flight, clods falling off the tool).
     pub fn airborne(&mut self, airborne: &mut Vec<bool>) {
-        let n = self.parent.len();
-        airborne.clear();
-        airborne.extend((0..n).map(|i| {
-            let r = self.find(i as u32) as usize;
-            self.root_flags[r] & (TOUCHES_TOOL | TOUCHES_STATIC) == 0
-        }));
+        self.mark(0, airborne);
     }
 }
 
