@@ -175,8 +175,9 @@ struct Plan {
     /// Picture times still to draw (s) and the region shown.
     pictures: Vec<f64>,
     view: ((f64, f64), (f64, f64)),
-    /// Heights (m) coloured purple and red in every side view: the floor and the soil's top at
-    /// the start ([`initial_top`]).
+    /// Heights (m) coloured purple and red in every side view: the bottom and the top of the
+    /// view, so that the colour bar is the picture's height axis, the same in every picture of
+    /// the run, and soil lifted or thrown above the bed is not painted in one end colour.
     height_scale: (f64, f64),
 }
 
@@ -295,26 +296,8 @@ fn plan(s: &Scenario, world: &mut World) -> Result<Plan, RunError> {
             .fold(0.0, f64::max),
         pictures,
         view,
-        height_scale: (0.0, initial_top(s)),
+        height_scale: view.1,
     })
-}
-
-/// The top of the soil at the start (m), from the scenario alone (so a resumed run colours as
-/// the first part did): the bed's height, or the highest explicit particle's top, or the bin's
-/// height when there is neither.
-fn initial_top(s: &Scenario) -> f64 {
-    let placed = s
-        .particles
-        .iter()
-        .chain(&s.file_particles)
-        .map(|p| p.position[2] + p.radius)
-        .fold(f64::NEG_INFINITY, f64::max);
-    let top = s.bed.as_ref().map_or(placed, |b| b.height.max(placed));
-    if top.is_finite() && top > 0.0 {
-        top
-    } else {
-        s.bin.size[2]
-    }
 }
 
 /// Sensors at one save time.

@@ -74,7 +74,8 @@ fn the_animation_has_a_frame_per_save_and_can_be_switched_off() {
 }
 
 /// A tool lifted above the usual view (five bin heights) stays in the pictures: `tiny` with its
-/// plate raised 0.16 m at the end (to ≈ 0.26 m, over the 0.25 m view) draws a taller side view.
+/// plate raised 0.16 m at the end (to ≈ 0.26 m, over the 0.25 m view) draws a taller side view,
+/// and the soil on it is coloured by its height, not clipped to the top colour.
 #[test]
 fn a_tool_lifted_above_the_usual_view_stays_in_the_pictures() {
     let still = "pictures = [0.4]\nanimation = false";
@@ -105,4 +106,13 @@ fn a_tool_lifted_above_the_usual_view_stays_in_the_pictures() {
         lifted > level + 50,
         "lifted {lifted} px tall, level {level} px"
     );
+    // the colours span the view's height: the soil held on the lifted plate, far above the
+    // soil's starting top, is drawn in the colour of its height, not in the end colour red that
+    // a scale ending at the soil's starting top gives it (tens of particles ≈ 25 px across).
+    // Red is left only in the colour bar's top few pixels.
+    let img = image::open(d.join("pictures/side_t0.400s.png"))
+        .unwrap()
+        .to_rgb8();
+    let red = img.pixels().filter(|p| p.0 == [255, 0, 0]).count();
+    assert!(red < 1500, "{red} px drawn in the end colour red");
 }
