@@ -34,6 +34,9 @@ pub struct SurfacePlot<'a> {
     pub pitch: f64,
     /// Picture size (px).
     pub size: (u32, u32),
+    /// Lines of a key drawn at the top left under the title, e.g. the factors' full names
+    /// when the axes carry their short ones (`"C — soil-soil coefficient of rolling friction"`).
+    pub key: Vec<String>,
 }
 
 impl<'a> SurfacePlot<'a> {
@@ -48,6 +51,7 @@ impl<'a> SurfacePlot<'a> {
             yaw: 0.7,
             pitch: 0.45,
             size: DEFAULT_SIZE,
+            key: Vec::new(),
         }
     }
 
@@ -126,6 +130,10 @@ impl Figure for Prepared<'_, '_> {
         let area = style::title_band(root, &r.title)?;
         let (w, h) = area.dim_in_pixel();
         let (main, bar) = area.split_horizontally(w.saturating_sub(COLORBAR_W));
+        let key_style = font::text(TICK_PX).pos(Pos::new(HPos::Left, VPos::Top));
+        for (k, line) in p.key.iter().enumerate() {
+            main.draw_text(line, &key_style, (16, 4 + k as i32 * (TICK_PX as i32 + 6)))?;
+        }
         let inside = |q: &&(f64, f64, f64)| r.contains(q.0, q.1);
         let shown: Vec<(f64, f64, f64)> = p.points.iter().filter(inside).copied().collect();
         let (zs_lo, zs_hi) = style::extent(z);

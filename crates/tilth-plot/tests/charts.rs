@@ -640,6 +640,7 @@ fn box_cox_and_surface_png_and_svg() {
         f: &g,
     });
     sp.points = vec![(-1.0, 75.0, 4.3), (1.0, 75.0, 3.1), (0.0, 75.0, 3.2)];
+    sp.key = vec!["C — soil-soil coefficient of rolling friction".into()];
     let p = d.join("s.png");
     response_surface_3d(&p, &sp).unwrap();
     // Shaded faces in many viridis colours.
@@ -653,6 +654,15 @@ fn box_cox_and_surface_png_and_svg() {
     );
     let s = d.join("s.svg");
     response_surface_3d(&s, &sp).unwrap();
-    check_svg(&s, &["Surface", "C (-)", "G (J/m²)", "Q (kg)"]);
+    check_svg(
+        &s,
+        &[
+            "Surface",
+            "C (-)",
+            "G (J/m²)",
+            "Q (kg)",
+            "C — soil-soil coefficient of rolling friction",
+        ],
+    );
     std::fs::remove_dir_all(&d).unwrap();
 }

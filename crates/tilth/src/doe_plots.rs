@@ -469,12 +469,18 @@ fn surfaces(
             response_surface_contour(&f, &plot)?;
             out.push(f);
 
-            // The same response as a surface, with the short factor names on its axes.
+            // The same response as a surface, with the short factor names on its axes and
+            // their full names in a key.
             let mut s = SurfacePlot::new(Response2d {
                 x_label: format!("{}{}", labels.factor_short[i], ax.suffix()),
                 y_label: format!("{}{}", labels.factor_short[j], ax.suffix()),
                 ..plot.response.clone()
             });
+            s.key = [i, j]
+                .iter()
+                .filter(|&&q| labels.factor_long[q] != labels.factor_short[q])
+                .map(|&q| format!("{}{}", labels.factor_long[q], ax.suffix()))
+                .collect();
             // The runs that lie on this slice (the other factors at their centre).
             s.points = (0..m.observed.len())
                 .filter(|&r| (0..k).all(|q| q == i || q == j || pts[r * k + q].abs() < 1e-9))
