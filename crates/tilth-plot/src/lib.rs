@@ -80,4 +80,4 @@ pub use side_view::{
 };
 pub use style::DEFAULT_SIZE;
 pub use surface::{response_surface_3d, SurfacePlot};
-pub use time_series::{time_series, Series, TimeSeriesChart};
+pub use time_series::{time_series, Series, TimeSeriesChart, LEGEND_INSIDE_MAX};

@@ -8,6 +8,10 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::Path;
 
+/// The most lines whose legend is drawn inside the plotting area, in its freest corner; a
+/// chart of more has its legend in rows above the plotting area.
+pub const LEGEND_INSIDE_MAX: usize = 4;
+
 /// One named line: `values[k]` at `time[k]` of the chart.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Series {
@@ -114,6 +118,19 @@ pub fn time_series(path: impl AsRef<Path>, chart: &TimeSeriesChart) -> Result<()
 impl Figure for TimeSeriesChart {
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), PlotError> {
         let area = style::title_band(root, &self.title)?;
+        // Many lines (the nine zones of the paper's Fig. 10) leave no free corner: their
+        // legend goes in rows above the plotting area, where it hides none of them.
+        let area = if self.series.len() > LEGEND_INSIDE_MAX {
+            let entries: Vec<_> = self
+                .series
+                .iter()
+                .enumerate()
+                .map(|(k, s)| (style::LegendMark::Line(palette(k), false), s.name.clone()))
+                .collect();
+            style::legend_strip(&area, &entries)?
+        } else {
+            area
+        };
         let (t, y) = self.axis_ranges();
         let mut chart = style::xy_chart(&area, t, y)?;
         chart
@@ -137,6 +154,9 @@ impl Figure for TimeSeriesChart {
                 ))?
                 .label(s.name.as_str())
                 .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], c.stroke_width(3)));
+        }
+        if self.series.len() > LEGEND_INSIDE_MAX {
+            return Ok(());
         }
         let points = self
             .series

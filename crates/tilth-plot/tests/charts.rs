@@ -666,3 +666,75 @@ fn box_cox_and_surface_png_and_svg() {
     );
     std::fs::remove_dir_all(&d).unwrap();
 }
+
+/// The nine zones of the paper's Fig. 10 fill every corner of the plot: their legend is drawn
+/// in rows above the plotting area (every name's text lies above every point of every line),
+/// where it hides no line.
+#[test]
+fn a_time_series_of_many_lines_has_its_legend_above_the_plot() {
+    let d = out_dir("ts9");
+    let t: Vec<f64> = (0..=40).map(|k| k as f64 * 0.025).collect();
+    let series: Vec<Series> = (0..9)
+        .map(|z| {
+            Series::new(
+                format!("S{}", z + 1),
+                t.iter()
+                    .map(|&s| 1500.0 + 150.0 * z as f64 + 400.0 * (6.0 * s + z as f64).sin())
+                    .collect(),
+            )
+        })
+        .collect();
+    assert!(series.len() > LEGEND_INSIDE_MAX);
+    let c = TimeSeriesChart::new("Particles in each zone", "Particles (-)", t, series);
+    let s = d.join("t.svg");
+    time_series(&s, &c).unwrap();
+    let svg = std::fs::read_to_string(&s).unwrap();
+    let attr = |tag: &str, name: &str| -> Option<f64> {
+        let i = tag.find(&format!(" {name}=\""))? + name.len() + 3;
+        tag[i..].split('"').next()?.parse().ok()
+    };
+    // (text, y px) of every text element
+    let texts: Vec<(String, f64)> = svg
+        .split("<text")
+        .skip(1)
+        .filter_map(|t| {
+            let (tag, rest) = t.split_once('>')?;
+            Some((
+                rest.split("</text>").next()?.trim().to_string(),
+                attr(tag, "y")?,
+            ))
+        })
+        .collect();
+    // the lowest point (largest y, px) any name is drawn at
+    let names_bottom = (1..=9)
+        .map(|z| {
+            texts
+                .iter()
+                .find(|(t, _)| *t == format!("S{z}"))
+                .unwrap_or_else(|| panic!("S{z} not in the legend"))
+                .1
+        })
+        .fold(f64::NEG_INFINITY, f64::max);
+    // the highest point (smallest y) of the lines: polylines of all 41 points
+    let lines_top = svg
+        .split("<polyline")
+        .skip(1)
+        .filter_map(|p| {
+            let i = p.find("points=\"")? + 8;
+            let pts: Vec<f64> = p[i..]
+                .split('"')
+                .next()?
+                .split_whitespace()
+                .filter_map(|xy| xy.split(',').nth(1)?.parse().ok())
+                .collect();
+            (pts.len() == 41).then(|| pts.into_iter().fold(f64::INFINITY, f64::min))
+        })
+        .collect::<Vec<_>>();
+    assert_eq!(lines_top.len(), 9, "nine lines drawn");
+    let top = lines_top.into_iter().fold(f64::INFINITY, f64::min);
+    assert!(
+        names_bottom < top,
+        "legend reaches y = {names_bottom} px, the lines start at y = {top} px"
+    );
+    std::fs::remove_dir_all(&d).unwrap();
+}

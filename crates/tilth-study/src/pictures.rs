@@ -231,8 +231,8 @@ pub fn series_plots(dir: &Path, table: &Table) -> Result<Vec<PathBuf>, tilth_plo
 pub fn zone_bars(path: &Path, zones: &[(String, u64)]) -> Result<(), tilth_plot::PlotError> {
     let chart = BarChart::new(
         "Adhered particles by zone of origin",
-        "zone",
-        "particles",
+        "Zone of origin",
+        "Particles (-)",
         zones.iter().map(|(z, _)| z.clone()).collect(),
         zones.iter().map(|(_, c)| *c as f64).collect(),
     );
