@@ -161,6 +161,20 @@ pub fn eval_terms(intercept: f64, terms: &[TermResult], names: &[String], x: &[f
             .sum::<f64>()
 }
 
+/// Whether a response's name ends in its unit (`adhered_mass_kg` in kg).
+fn names_its_unit(name: &str, unit: &str) -> bool {
+    !unit.is_empty() && name.ends_with(&format!("_{unit}"))
+}
+
+/// A response with its unit for an axis or a column: `Q (kg)`, but `adhered_mass_kg` as it is.
+fn response_label(name: &str, unit: &str) -> String {
+    if unit.is_empty() || names_its_unit(name, unit) {
+        name.to_string()
+    } else {
+        format!("{name} ({unit})")
+    }
+}
+
 fn plot_err(path: &Path) -> impl FnOnce(tilth_plot::PlotError) -> CampaignError + '_ {
     move |source| CampaignError::Plot {
         path: path.to_path_buf(),
@@ -373,7 +387,7 @@ pub fn build(c: &Campaign, r: &CampaignResult) -> Result<Vec<Block>> {
     let dir = c.dir.join("report");
     std::fs::create_dir_all(&dir).map_err(CampaignError::io(&dir))?;
     let unit = &r.unit;
-    let resp = format!("{} ({unit})", r.response);
+    let resp = response_label(&r.response, unit);
     let tv = target_value_text(r.target_detail.as_ref().map(|t| t.kind.as_str()), r.target);
     let mut b = vec![Block::Heading(
         1,
@@ -563,7 +577,11 @@ pub fn build(c: &Campaign, r: &CampaignResult) -> Result<Vec<Block>> {
             .collect();
         let mut chart = PredictedVsActual::new(
             r.response.clone(),
-            unit.clone(),
+            if names_its_unit(&r.response, unit) {
+                String::new()
+            } else {
+                unit.clone()
+            },
             round.runs.iter().map(|x| x.response).collect(),
             fitted,
         );
@@ -585,20 +603,15 @@ pub fn build(c: &Campaign, r: &CampaignResult) -> Result<Vec<Block>> {
                 };
                 let path =
                     PathBuf::from(format!("report/contour{tag}-{}-{}.png", fi.name, fj.name));
-                let unit_of = |n: &str| {
-                    r.factors
-                        .iter()
-                        .find(|x| x.name == n)
-                        .map(|x| x.unit.clone())
-                        .unwrap_or_default()
-                };
+                // `C — soil-soil rolling friction (-)`, as `tilth doe analyze --plots` labels
                 let label = |n: &str| {
-                    let u = unit_of(n);
-                    if u.is_empty() {
-                        n.to_string()
-                    } else {
-                        format!("{n} ({u})")
+                    let f = r.factors.iter().find(|x| x.name == n);
+                    tilth_doe::factor::FactorLabel {
+                        name: n.to_string(),
+                        unit: f.map(|x| x.unit.clone()),
+                        description: f.map(|x| x.description.clone()),
                     }
+                    .axis_label()
                 };
                 let mut plot = ContourPlot::new(
                     format!(
@@ -905,6 +918,18 @@ pub fn write_report(c: &Campaign, r: &CampaignResult) -> Result<()> {
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn a_response_named_with_its_unit_is_not_given_it_twice() {
+        assert_eq!(
+            super::response_label("adhered_mass_kg", "kg"),
+            "adhered_mass_kg"
+        );
+        assert_eq!(super::response_label("Q", "kg"), "Q (kg)");
+        assert_eq!(super::response_label("Q", ""), "Q");
+        // a unit that only ends the name's last word is no suffix of it
+        assert_eq!(super::response_label("mass_g", "kg"), "mass_g (kg)");
+    }
+
     use super::*;
 
     #[test]
