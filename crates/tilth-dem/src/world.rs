@@ -736,7 +736,7 @@ impl World {
                 speed2: sl.speed * sl.speed,
                 // the step whose end checks the energy sees every contact's energy
                 evaluate_all: self.config.energy_check_interval == 0
-                    || (self.steps + 1) % self.config.energy_check_interval == 0,
+                    || (self.steps + 1).is_multiple_of(self.config.energy_check_interval),
             }),
         };
         let mut lap = Lap::start();
@@ -1093,7 +1093,7 @@ impl World {
     /// integration error; a growth beyond the tolerance is a blow-up (SPEC §8).
     fn check_energy(&mut self) -> Result<(), Diagnosis> {
         let every = self.config.energy_check_interval;
-        if every == 0 || self.steps % every != 0 {
+        if every == 0 || !self.steps.is_multiple_of(every) {
             return Ok(());
         }
         let e = self.energy();

@@ -518,9 +518,8 @@ pub fn write_desirability(
     let ax = Axes { m };
     let names = &m.spec.factors;
     let goal_text = match o.goal {
-        tilth_doe::Goal::Target { value } => {
-            format!("target {}", tilth_doe::report::fmt_sig(value, 6))
-        }
+        // as the user gave it (f64's shortest round-trip form: 3.23, not 3.23000)
+        tilth_doe::Goal::Target { value } => format!("target {value}"),
         tilth_doe::Goal::Minimize => "minimise".into(),
         tilth_doe::Goal::Maximize => "maximise".into(),
         tilth_doe::Goal::Range { low, high } => format!("in [{low}, {high}]"),

@@ -72,6 +72,15 @@ impl JkrCurve {
         JkrCurve { nodes }
     }
 
+    /// The table's nodes: S and dS/du at u = k [`JkrCurve::SPACING`], k = 0 … 256 (for a
+    /// backend that evaluates [`JkrCurve::root`] elsewhere, e.g. on a GPU).
+    pub fn nodes(&self) -> &[[f64; 2]] {
+        &self.nodes
+    }
+
+    /// The spacing h of the nodes in u = √(X − X_f).
+    pub const SPACING: f64 = H;
+
     /// The largest root S of S⁴ − 2S = X for X ≥ X_f (below the fold, where no root exists,
     /// the value at the fold).
     #[inline]
