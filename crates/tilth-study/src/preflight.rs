@@ -916,9 +916,16 @@ fn check_tools_near_walls(s: &Scenario, f: &mut Found) {
     for (i, tool) in s.tools.iter().enumerate() {
         // the smallest gap to each wall x = 0, x = L, y = 0, y = W (m) and when it occurs
         let mut gap = [(f64::INFINITY, 0.0); 4];
+        // the tool's extent along x and y over the run, below the domain's top (m)
+        let mut span = [(f64::INFINITY, f64::NEG_INFINITY); 2];
         for b in bodies_of(&tools, &tool.name) {
             for &t in &times {
                 let (lo, hi) = crate::tools::extent_at(b, t);
+                if lo.z < domain.hi.z {
+                    for (a, sp) in span.iter_mut().enumerate() {
+                        *sp = (sp.0.min(lo[a]), sp.1.max(hi[a]));
+                    }
+                }
                 // only while the tool is over the bin, below the domain's top
                 let over_bin = hi.x > 0.0
                     && lo.x < s.bin.size[0]
@@ -936,6 +943,22 @@ fn check_tools_near_walls(s: &Scenario, f: &mut Found) {
                         gap[k] = (g, t);
                     }
                 }
+            }
+        }
+        // Tools are not imaged across a periodic boundary: what lies outside the period
+        // touches no soil (the engine wraps particles, not bodies, across periodic axes).
+        for (axis, (lo, hi)) in span.into_iter().enumerate() {
+            let len = s.bin.size[axis];
+            if domain.periodic[axis] && (lo < -1e-9 || hi > len + 1e-9) {
+                let name = ["x", "y"][axis];
+                f.warnings.push(format!(
+                    "tools[{i}] ({}) spans {name} = {lo:.4} … {hi:.4} m, beyond the periodic \
+                     period {name} = 0 … {len} m: a tool is not repeated across a periodic \
+                     boundary, so its parts outside the period touch no soil; make the bin at \
+                     least {:.4} m long along {name} and place the tool inside it",
+                    tool.name,
+                    hi - lo
+                ));
             }
         }
         for (k, (g, t)) in gap.into_iter().enumerate() {

@@ -570,7 +570,25 @@ fn a_tool_a_few_millimetres_from_a_wall_is_warned_of_and_a_periodic_axis_has_no_
     std::fs::write(d.join("periodic.toml"), periodic).unwrap();
     let out = ok(&tilth(&d, &["scenario", "check", "periodic.toml"]));
     assert!(!out.contains("bin wall y ="), "{out}");
+    assert!(!out.contains("beyond the periodic period"), "{out}");
+    // a period narrower than the 0.13 m shaft: the shaft's ends lie outside it, untouched
+    let narrow = walled
+        .replace(
+            "size = [0.58, 0.14, 0.2]",
+            "size = [0.58, 0.10, 0.2]\nperiodic = [\"y\"]",
+        )
+        .replace(
+            "position = [0.25, 0.07, 0.45]",
+            "position = [0.25, 0.05, 0.45]",
+        );
+    std::fs::write(d.join("narrow.toml"), narrow).unwrap();
+    let out = ok(&tilth(&d, &["scenario", "check", "narrow.toml"]));
+    assert!(
+        out.contains("beyond the periodic period y = 0 … 0.1 m"),
+        "{out}"
+    );
     // the shipped calibration slice: periodic, and long enough for the dragging plate
     let out = ok(&tilth(&d, &["scenario", "check", "calibration"]));
     assert!(!out.contains("bin wall"), "{out}");
+    assert!(!out.contains("beyond the periodic period"), "{out}");
 }
