@@ -25,7 +25,7 @@ pub use equivalent::{equivalent_mass, equivalent_radius};
 pub use error::ContactError;
 pub use law::{ContactForces, ContactGeometry, ContactHistory, Interaction, PairLaw, RadiusCache};
 pub use material::Material;
-pub use normal::jkr::Jkr;
+pub use normal::jkr::{Jkr, JkrCoefficients};
 pub use normal::{JkrVariant, NormalModel};
 pub use rolling::RollingModel;
 pub use timestep::{check_step_fraction, rayleigh_time_step, StepFraction};

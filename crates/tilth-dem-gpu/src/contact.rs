@@ -6,14 +6,12 @@
 //! `cbrt` are not reliable, or not there, on Vulkan drivers):
 //! - per material pair ([`PairTable`]): E*, G* (Pa), the damping factor −2√(5/6)β with
 //!   β = ln e / √(ln²e + π²), √(4G*/E*), μs, μr, k·A/(R*δ) for both contact kinds (J/m³), and the
-//!   JKR constants (a₀ ∝ (πγ/E*)^{1/3}, δc/R*^{1/3}, W(a_c)/R*^{4/3}, …, as in
-//!   `tilth_contact::Jkr::new`);
+//!   JKR constants (a₀ ∝ (πγ/E*)^{1/3}, δc/R*^{1/3}, W(a_c)/R*^{4/3}, …), those of
+//!   `tilth_contact::Jkr::coefficients`;
 //! - per contact ([`ContactBatch::push`]): R*^{1/3} with `f64::cbrt`, the value the CPU law's
 //!   `RadiusCache` uses, so that the JKR cut-off δ ≥ −δc is decided identically;
 //! - once: the universal JKR curve of `tilth_contact::normal::jkr_curve` (257 nodes of S and
-//!   dS/du), rebuilt here node by node with the same solver.
-
-use std::f64::consts::PI;
+//!   dS/du), the CPU's own table (`JkrCurve::nodes`).
 
 use glam::DVec3;
 use tilth_contact::normal::jkr_curve::{JkrCurve, X_FOLD};
@@ -114,22 +112,19 @@ impl PairTable {
                 surface_energy: g,
                 variant,
             } => {
-                // tilth_contact::Jkr::new, term by term
-                let ac_coeff = ((9.0 * PI * g / (2.0 * e_star))
-                    * (0.75 - std::f64::consts::FRAC_1_SQRT_2))
-                    .cbrt();
-                let dc_coeff = (4.0 * PI * g * ac_coeff / e_star).sqrt() - ac_coeff * ac_coeff;
-                let sqrt_4pi_gamma_over_e = (4.0 * PI * g / e_star).sqrt();
-                let a0_coeff = (PI * g / e_star).cbrt();
-                let jkr = law.jkr().expect("a JKR law has JKR constants");
-                f[8] = 1.0 / (a0_coeff * a0_coeff);
-                f[9] = a0_coeff.sqrt();
+                // the constants tilth_contact::Jkr::new precomputed, bit for bit
+                let c = law
+                    .jkr()
+                    .expect("a JKR law has JKR constants")
+                    .coefficients();
+                f[8] = c.inv_a0_coeff2;
+                f[9] = c.sqrt_a0_coeff;
                 f[10] = g;
-                f[11] = sqrt_4pi_gamma_over_e;
-                f[12] = 4.0 * (PI * g * e_star).sqrt();
-                f[13] = dc_coeff;
-                f[14] = sqrt_4pi_gamma_over_e.cbrt();
-                f[15] = jkr.work(ac_coeff, 1.0);
+                f[11] = c.sqrt_4pi_gamma_over_e;
+                f[12] = c.adhesion_coeff;
+                f[13] = c.dc_coeff;
+                f[14] = c.p_cbrt_coeff;
+                f[15] = c.work_c_coeff;
                 let kind = match variant {
                     JkrVariant::Edem => KIND_JKR_EDEM,
                     JkrVariant::Hysteretic => KIND_JKR_HYSTERETIC,

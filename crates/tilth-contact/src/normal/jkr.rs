@@ -48,7 +48,44 @@ pub struct Jkr {
     work_c_coeff: f64,
 }
 
+/// The per-pair constants [`Jkr::new`] precomputes (the fields of [`Jkr`] of the same names,
+/// SI units as documented there), for a backend that evaluates the law elsewhere (a GPU kernel
+/// that has no reliable f64 cube root).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct JkrCoefficients {
+    /// 1/c² with c = (πγ/E*)^{1/3} (m^{−2/3}).
+    pub inv_a0_coeff2: f64,
+    /// √c (m^{1/6}).
+    pub sqrt_a0_coeff: f64,
+    /// √(4πγ/E*) (m^{1/2}).
+    pub sqrt_4pi_gamma_over_e: f64,
+    /// 4√(πγE*) (N m^{-3/2}).
+    pub adhesion_coeff: f64,
+    /// a_c / R*^{2/3} (m^{1/3}).
+    pub ac_coeff: f64,
+    /// δc / R*^{1/3} (m^{2/3}).
+    pub dc_coeff: f64,
+    /// (4πγ/E*)^{1/6}.
+    pub p_cbrt_coeff: f64,
+    /// W(a_c) / R*^{4/3} (J m^{-4/3}).
+    pub work_c_coeff: f64,
+}
+
 impl Jkr {
+    /// The precomputed constants, bit for bit those the law uses.
+    pub fn coefficients(&self) -> JkrCoefficients {
+        JkrCoefficients {
+            inv_a0_coeff2: self.inv_a0_coeff2,
+            sqrt_a0_coeff: self.sqrt_a0_coeff,
+            sqrt_4pi_gamma_over_e: self.sqrt_4pi_gamma_over_e,
+            adhesion_coeff: self.adhesion_coeff,
+            ac_coeff: self.ac_coeff,
+            dc_coeff: self.dc_coeff,
+            p_cbrt_coeff: self.p_cbrt_coeff,
+            work_c_coeff: self.work_c_coeff,
+        }
+    }
+
     /// Precomputes the constants for surface energy γ ≥ 0 (J/m²) and E* > 0 (Pa).
     pub fn new(surface_energy: f64, e_star: f64) -> Self {
         use std::f64::consts::PI;
