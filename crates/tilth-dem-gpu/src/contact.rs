@@ -46,6 +46,12 @@ pub const ST_BONDED: u32 = 2;
 /// Status bit: the tangential force sits on the Coulomb limit (slip).
 pub const ST_SLIP: u32 = 4;
 
+/// The batch kernel's module: the shared law (`shaders/law.wgsl`) and its entry point.
+const CONTACT_WGSL: &str = concat!(
+    include_str!("shaders/law.wgsl"),
+    include_str!("shaders/contact.wgsl")
+);
+
 /// Threads per workgroup (`@workgroup_size` in the shader).
 const WORKGROUP: u32 = 64;
 /// The most workgroups along one dispatch axis (WebGPU's default limit).
@@ -134,6 +140,16 @@ impl PairTable {
         };
         self.f.extend_from_slice(&f);
         self.u.extend_from_slice(&[kind, has_curve as u32]);
+    }
+
+    /// The f64 slots, [`PAIR_F`] per pair.
+    pub(crate) fn f(&self) -> &[f64] {
+        &self.f
+    }
+
+    /// The u32 slots, [`PAIR_U`] per pair.
+    pub(crate) fn u(&self) -> &[u32] {
+        &self.u
     }
 
     /// δc / R*^{1/3} (m^{2/3}) of pair `pair` as the device sees it (0 for Hertz).
@@ -286,7 +302,7 @@ pub struct ContactKernel {
 }
 
 /// A bind-group entry for a whole buffer.
-fn entry(binding: u32, buffer: &wgpu::Buffer) -> wgpu::BindGroupEntry<'_> {
+pub(crate) fn entry(binding: u32, buffer: &wgpu::Buffer) -> wgpu::BindGroupEntry<'_> {
     wgpu::BindGroupEntry {
         binding,
         resource: buffer.as_entire_binding(),
@@ -294,7 +310,7 @@ fn entry(binding: u32, buffer: &wgpu::Buffer) -> wgpu::BindGroupEntry<'_> {
 }
 
 /// Reads a storage buffer back to the host (blocking).
-fn read_back<T: bytemuck::Pod>(
+pub(crate) fn read_back<T: bytemuck::Pod>(
     ctx: &GpuContext,
     src: &wgpu::Buffer,
     len: usize,
@@ -342,7 +358,7 @@ impl ContactKernel {
             .device
             .create_shader_module(wgpu::ShaderModuleDescriptor {
                 label: Some("contact.wgsl"),
-                source: wgpu::ShaderSource::Wgsl(include_str!("shaders/contact.wgsl").into()),
+                source: wgpu::ShaderSource::Wgsl(CONTACT_WGSL.into()),
             });
         let pipeline = ctx
             .device

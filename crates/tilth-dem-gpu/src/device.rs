@@ -113,6 +113,11 @@ impl GpuContext {
             // the conformance batches bind a few tens of MB; take what the adapter allows
             max_storage_buffer_binding_size: adapter.limits().max_storage_buffer_binding_size,
             max_buffer_size: adapter.limits().max_buffer_size,
+            // the step kernels bind 12 storage buffers (crate::world::STEP_STORAGE_BUFFERS)
+            max_storage_buffers_per_shader_stage: adapter
+                .limits()
+                .max_storage_buffers_per_shader_stage
+                .min(16),
             ..wgpu::Limits::default()
         };
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {

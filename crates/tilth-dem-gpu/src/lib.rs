@@ -6,7 +6,10 @@
 //! ([`ContactKernel`]), which evaluates the laws of [`tilth_contact::PairLaw`] (Hertz-Mindlin
 //! with EDEM damping, JKR `edem`/`hysteretic`, linear cohesion `v1`/`v2`, Mindlin tangential
 //! with Coulomb slip and history, CDT rolling; SPEC §3) for a batch of contacts, one thread
-//! per contact. Its conformance with the CPU law is `tests/conformance.rs`.
+//! per contact. Its conformance with the CPU law is `tests/conformance.rs`. And [`GpuWorld`]:
+//! a `tilth_dem::World` stepped on the device (spheres, walls, periodic axes, every law; the
+//! neighbour list built on the host), an implementation of `tilth_dem::Engine`; its agreement
+//! with the CPU engine is `tests/step.rs`.
 //!
 //! Kernel rules (the traps of f64 on Vulkan): only +, −, ×, ÷ and √ on the device; every
 //! transcendental (ln e for β, cube roots) is precomputed on the host; no float atomics.
@@ -15,10 +18,12 @@
 pub mod contact;
 pub mod device;
 pub mod error;
+pub mod world;
 
 pub use contact::{ContactBatch, ContactKernel, ContactResults, PairTable};
 pub use device::{GpuContext, REQUIRED_FEATURES};
 pub use error::GpuError;
+pub use world::GpuWorld;
 
 /// The test policy of issue 15 for tests that need a device: the context, or `None` after
 /// printing why the test is skipped. Under `CI=true` a missing device is a failure (panics with

@@ -64,8 +64,15 @@ pub struct BenchResult {
     /// Wall-clock time of the steps (s), set-up excluded.
     pub wall_s: f64,
     pub particle_steps_per_s: f64,
-    /// Wall seconds per stage of the timed steps.
+    /// Wall seconds per stage of the timed steps (a device backend's host stages only).
     pub profile: crate::StageProfile,
+    /// The engine backend that ran it: "cpu" or a device backend's name (e.g. "gpu").
+    #[serde(default = "cpu_backend")]
+    pub backend: String,
+}
+
+fn cpu_backend() -> String {
+    "cpu".into()
 }
 
 /// Soil of the paper (SPEC §2): ρ = 1850 kg/m³, ν = 0.38, G = 1 MPa.
@@ -155,9 +162,24 @@ pub fn run(
     // the first step builds the lists and the first forces: part of the set-up
     world.step(dt)?;
     world.reset_profile();
+    time_engine(case, &mut world, dt, steps, threads)
+}
+
+/// Times `steps` steps of `dt` (s) of `case`'s world on any backend: the engine is given after
+/// its set-up (for the CPU, [`settle_world`] and one step; a device backend built from that
+/// world also uploads it within the timed steps, and its state is brought back after them).
+pub fn time_engine(
+    case: BenchCase,
+    engine: &mut dyn crate::Engine,
+    dt: f64,
+    steps: u64,
+    threads: usize,
+) -> Result<BenchResult, Box<dyn std::error::Error + Send + Sync>> {
     let start = std::time::Instant::now();
-    world.run(dt, steps)?;
+    engine.run(dt, steps)?;
     let wall_s = start.elapsed().as_secs_f64();
+    let backend = engine.backend().to_string();
+    let world = engine.world()?;
     let n = world.particles().len();
     Ok(BenchResult {
         case: case.name().to_string(),
@@ -167,5 +189,6 @@ pub fn run(
         wall_s,
         particle_steps_per_s: n as f64 * steps as f64 / wall_s,
         profile: *world.profile(),
+        backend,
     })
 }

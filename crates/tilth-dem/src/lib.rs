@@ -14,7 +14,9 @@
 //! - [`walls`]: static boundaries (analytic planes now, triangle meshes later);
 //! - `forces`, `integrate`: the pair kernel and velocity Verlet;
 //! - [`energy`], [`diagnostics`], [`timestep`]: bookkeeping, blow-up checks, Rayleigh step;
-//! - [`world`]: the [`World`] that owns all of it; [`bench`]: the standard performance cases.
+//! - [`world`]: the [`World`] that owns all of it; [`bench`]: the standard performance cases;
+//! - [`engine`]: the [`Engine`] trait a backend implements (this CPU [`World`], or a device
+//!   backend such as `tilth-dem-gpu`'s, which keeps a `World` as its host mirror).
 
 pub mod bench;
 pub mod bodies;
@@ -22,6 +24,7 @@ mod cells;
 pub mod diagnostics;
 pub mod domain;
 pub mod energy;
+pub mod engine;
 pub mod error;
 mod forces;
 mod integrate;
@@ -37,6 +40,7 @@ pub mod world;
 pub use diagnostics::Diagnosis;
 pub use domain::Domain;
 pub use energy::Energy;
+pub use engine::{Engine, EngineError};
 pub use error::DemError;
 pub use materials::MaterialTable;
 pub use particles::Particles;
@@ -44,7 +48,10 @@ pub use profile::StageProfile;
 pub use size_distribution::SizeDistribution;
 pub use timestep::TimeStep;
 pub use walls::{Boundary, Plane, PlaneExtent, Wall};
-pub use world::{default_force_change, Checkpoint, ContactInfo, Other, Sleep, World, WorldConfig};
+pub use world::{
+    default_force_change, Checkpoint, ContactInfo, DeviceState, DeviceView, Other, Sleep, World,
+    WorldConfig,
+};
 
 pub use glam::DVec3;
 /// Re-exports of the contact-law contract, so users of the engine need only this crate.

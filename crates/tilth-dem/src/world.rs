@@ -14,6 +14,9 @@ use crate::particles::{Particles, Scratch};
 use crate::profile::{Lap, StageProfile};
 use crate::timestep::TimeStep;
 use crate::walls::Wall;
+mod device;
+pub use device::{DeviceState, DeviceView};
+
 use glam::DVec3;
 use tilth_contact::{rayleigh_time_step, ContactHistory, JkrVariant, NormalModel};
 

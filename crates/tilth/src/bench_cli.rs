@@ -1,7 +1,8 @@
 //! `tilth bench` — the standard performance cases of `tilth_dem::bench` (SPEC §9), and
 //! `tiller`: the rotary tiller of the shipped `default` scenario cutting its reduced bin (bed
 //! made and relaxed first, not timed; no files but a scratch directory). Prints per case: case,
-//! particles, steps, threads, wall_s, particle_steps_per_s.
+//! particles, steps, threads, wall_s, particle_steps_per_s. `--backend gpu` runs the settle
+//! cases on `tilth_dem_gpu::GpuWorld` (issue 15).
 
 use tilth_dem::bench::{self, BenchCase, BenchResult};
 
@@ -29,10 +30,30 @@ pub struct BenchArgs {
     /// In text format, also print each case's wall time per stage of the step.
     #[arg(long)]
     profile: bool,
+    /// Engine backend: cpu, or gpu (the settle cases only: the device backend does not run
+    /// tools yet; the adapter is chosen by WGPU_BACKEND, Vulkan by default, and
+    /// WGPU_ADAPTER_NAME).
+    #[arg(long, default_value = "cpu")]
+    backend: String,
 }
 
 pub fn run(args: BenchArgs) -> anyhow::Result<()> {
-    let tiller = matches!(args.case.as_str(), "all" | "tiller");
+    let gpu = match args.backend.as_str() {
+        "cpu" => false,
+        "gpu" => true,
+        other => {
+            return Err(crate::error::input(format!(
+                "--backend = {other} is not allowed; use cpu or gpu"
+            )))
+        }
+    };
+    if gpu && matches!(args.case.as_str(), "tiller" | "paper-cut") {
+        return Err(crate::error::input(format!(
+            "--case = {} cannot run with --backend gpu: the GPU backend runs spheres and walls, not yet tools (issue 15, milestone 3); its cases are settle-hertz, settle-jkr, settle-jkr-edem (all = these three)",
+            args.case
+        )));
+    }
+    let tiller = !gpu && matches!(args.case.as_str(), "all" | "tiller");
     let paper_cut = args.case == "paper-cut";
     let cases: Vec<BenchCase> = if args.case == "all" {
         BenchCase::ALL.to_vec()
@@ -77,8 +98,12 @@ pub fn run(args: BenchArgs) -> anyhow::Result<()> {
         );
     }
     for case in cases {
-        let r = bench::run(case, args.threads, args.steps)
-            .map_err(|e| anyhow::anyhow!("bench case {}: {e}", case.name()))?;
+        let r = if gpu {
+            gpu_case(case, args.steps)
+        } else {
+            bench::run(case, args.threads, args.steps)
+        }
+        .map_err(|e| anyhow::anyhow!("bench case {} ({}): {e}", case.name(), args.backend))?;
         if !json {
             println!(
                 "{:<16} {:>9} {:>7} {:>7} {:>9.3} {:>20.0}",
@@ -113,6 +138,21 @@ pub fn run(args: BenchArgs) -> anyhow::Result<()> {
         println!("{}", serde_json::to_string_pretty(&results)?);
     }
     Ok(())
+}
+
+/// A settle case on the GPU backend: the world made and stepped once on the CPU (the set-up, as
+/// for the CPU case), then moved to the device; the timed steps include its upload.
+fn gpu_case(
+    case: BenchCase,
+    steps: u64,
+) -> Result<BenchResult, Box<dyn std::error::Error + Send + Sync>> {
+    let (mut world, dt) = bench::settle_world(case, 1)?;
+    world.step(dt)?;
+    world.reset_profile();
+    let ctx = tilth_dem_gpu::GpuContext::new()?;
+    eprintln!("{}: GPU adapter {}", case.name(), ctx.adapter());
+    let mut engine = tilth_dem_gpu::GpuWorld::new(ctx, world)?;
+    bench::time_engine(case, &mut engine, dt, steps, 1)
 }
 
 /// The stage table of one case, indented under its row.
@@ -224,5 +264,6 @@ fn scenario_case(
         wall_s: summary.wall_time_s,
         particle_steps_per_s: summary.particle_steps_per_s,
         profile: summary.profile.engine,
+        backend: "cpu".into(),
     })
 }

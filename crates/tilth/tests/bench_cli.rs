@@ -36,6 +36,7 @@ fn bench_json_has_the_documented_keys_and_the_standard_case() {
     assert_eq!(
         keys,
         [
+            "backend",
             "case",
             "particle_steps_per_s",
             "particles",
@@ -45,6 +46,7 @@ fn bench_json_has_the_documented_keys_and_the_standard_case() {
             "wall_s"
         ]
     );
+    assert_eq!(r["backend"], "cpu");
     // The stage profile covers the timed steps, and its stages lie inside the wall time.
     let prof = r["profile"].as_object().expect("profile object");
     assert_eq!(prof["steps"], 3);
@@ -84,4 +86,16 @@ fn bad_bench_arguments_exit_with_code_2_and_name_the_option() {
     let out = tilth(&["bench", "--threads", "0"]);
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("--threads"));
+    let out = tilth(&["bench", "--backend", "tpu"]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("--backend") && err.contains("cpu or gpu"),
+        "{err}"
+    );
+    // the GPU backend has no tools yet: the tool cases are refused before any device is opened
+    let out = tilth(&["bench", "--backend", "gpu", "--case", "paper-cut"]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("paper-cut") && err.contains("tools"), "{err}");
 }

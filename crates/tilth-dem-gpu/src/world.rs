@@ -1,0 +1,688 @@
+//! [`GpuWorld`]: a [`World`] stepped on the device (issue 15, milestone 1: spheres, walls,
+//! periodic axes and every contact law; the neighbour list is built on the host).
+//!
+//! The device holds the whole state between neighbour builds and advances it with the kernels
+//! of `shaders/step.wgsl`. A host [`World`] is kept as the mirror: it makes the first force
+//! evaluation, builds each neighbour list (carrying the contact histories over and sorting the
+//! particles exactly as the CPU step does) and makes every diagnosis. The mirror is brought up
+//! to date only at a build, a stop, or when [`GpuWorld::world`] is asked for.
+//!
+//! One step on the device (the CPU's `World::step`, kernel by kernel):
+//! `kick_drift` (½ kick, velocity prediction, drift, rebuild test) → read the flags → [host
+//! rebuild, upload] → `pair_forces` → `wall_forces` → `gather_kick` (each particle sums its
+//! contacts in a fixed order, the rolling clamp, ½ kick) → read the flags (an overlap beyond
+//! the limit stops the step before its second kick; the mirror then gives the diagnosis).
+//!
+//! Determinism: there are no atomics on values, only a flag word; each particle's sum runs in
+//! an order fixed by the host's lists. The same device, driver and binary give the same bits
+//! run to run and for any workgroup scheduling. Against the CPU engine the state differs by
+//! the summation order of each particle's forces (≈ 1e-16 relative per step).
+//!
+//! Not on the device yet: moving bodies (milestone 3), sleeping particles, the energy-growth
+//! check (the CPU's `energy_check_interval`), and the neighbour build itself (milestone 2).
+
+use glam::DVec3;
+use tilth_dem::{ContactHistory, DeviceView, Engine, EngineError, World};
+use wgpu::util::DeviceExt;
+
+use crate::contact::{entry, jkr_curve_table, read_back, PairTable};
+use crate::device::GpuContext;
+use crate::error::GpuError;
+
+/// f64 slots per particle in the state buffer (see `shaders/step.wgsl`).
+const ST: usize = 24;
+/// f64 slots per particle in the constants buffer.
+const KN: usize = 8;
+/// f64 slots per pair.
+const PX: usize = 20;
+/// f64 slots per wall candidate.
+const WX: usize = 16;
+/// f64 slots per wall.
+const WALL_F: usize = 16;
+/// Offsets in the globals buffer.
+const G_SHIFTS: usize = 8;
+const G_REACH: usize = 89;
+/// Flag bits.
+const FLAG_REBUILD: u32 = 1;
+const FLAG_OVERLAP: u32 = 2;
+/// Storage buffers the step kernels bind.
+pub const STEP_STORAGE_BUFFERS: u32 = 12;
+
+const STEP_WGSL: &str = concat!(
+    include_str!("shaders/law.wgsl"),
+    include_str!("shaders/step.wgsl")
+);
+
+const KERNELS: [&str; 4] = ["kick_drift", "pair_forces", "wall_forces", "gather_kick"];
+
+/// Threads per workgroup of the step kernels.
+const WORKGROUP: u32 = 64;
+/// The most workgroups along one dispatch axis.
+const MAX_GROUPS_X: u32 = 65_535;
+
+fn grid(count: usize) -> (u32, u32) {
+    let groups = (count as u32).div_ceil(WORKGROUP);
+    if groups <= MAX_GROUPS_X {
+        (groups, 1)
+    } else {
+        (MAX_GROUPS_X, groups.div_ceil(MAX_GROUPS_X))
+    }
+}
+
+/// The step's device buffers, grown (never shrunk) as the lists grow.
+#[derive(Default)]
+struct Buffers {
+    globals: Option<wgpu::Buffer>,
+    state: Option<wgpu::Buffer>,
+    konst: Option<wgpu::Buffer>,
+    pairs_u: Option<wgpu::Buffer>,
+    pairs_x: Option<wgpu::Buffer>,
+    index_u: Option<wgpu::Buffer>,
+    wcon_u: Option<wgpu::Buffer>,
+    wcon_x: Option<wgpu::Buffer>,
+}
+
+/// Sizes of the uploaded lists.
+#[derive(Clone, Copy, Default)]
+struct Counts {
+    n: usize,
+    pairs: usize,
+    walls: usize,
+}
+
+/// A [`World`] stepped on the device (see the module notes).
+pub struct GpuWorld {
+    ctx: GpuContext,
+    host: World,
+    pipelines: Vec<wgpu::ComputePipeline>,
+    layout: wgpu::BindGroupLayout,
+    pair_f: wgpu::Buffer,
+    pair_u: wgpu::Buffer,
+    curve: wgpu::Buffer,
+    params: wgpu::Buffer,
+    flags: wgpu::Buffer,
+    flags_staging: wgpu::Buffer,
+    bufs: Buffers,
+    bind: Option<wgpu::BindGroup>,
+    counts: Counts,
+    /// The time step the device's globals hold (s), once uploaded.
+    dt: Option<f64>,
+    /// The device is ahead of the host mirror.
+    host_stale: bool,
+    /// Device steps made (for the profile).
+    steps: u64,
+}
+
+fn to_gpu(e: GpuError) -> EngineError {
+    EngineError::Backend {
+        backend: "gpu".into(),
+        reason: e.to_string(),
+    }
+}
+
+impl GpuWorld {
+    /// Moves `world` onto the device of `ctx`. Refused, with the reason, for what the device
+    /// backend does not run yet (moving bodies, sleeping particles) and for an adapter with too
+    /// few storage-buffer bindings.
+    pub fn new(ctx: GpuContext, world: World) -> Result<Self, GpuError> {
+        if let Some(why) = world.device_unsupported() {
+            return Err(GpuError::Input(why));
+        }
+        let have = ctx.device.limits().max_storage_buffers_per_shader_stage;
+        if have < STEP_STORAGE_BUFFERS {
+            return Err(GpuError::Input(format!(
+                "the device allows {have} storage buffers per shader stage; the step kernels bind {STEP_STORAGE_BUFFERS}"
+            )));
+        }
+        let dev = &ctx.device;
+        let storage = |binding: u32, read_only: bool| wgpu::BindGroupLayoutEntry {
+            binding,
+            visibility: wgpu::ShaderStages::COMPUTE,
+            ty: wgpu::BindingType::Buffer {
+                ty: wgpu::BufferBindingType::Storage { read_only },
+                has_dynamic_offset: false,
+                min_binding_size: None,
+            },
+            count: None,
+        };
+        let mut entries: Vec<wgpu::BindGroupLayoutEntry> = [
+            (0, true),
+            (1, true),
+            (2, true),
+            (3, true),
+            (4, false),
+            (5, true),
+            (6, false),
+            (7, false),
+            (8, true),
+            (9, false),
+            (10, false),
+            (11, false),
+        ]
+        .iter()
+        .map(|&(b, r)| storage(b, r))
+        .collect();
+        entries.push(wgpu::BindGroupLayoutEntry {
+            binding: 12,
+            visibility: wgpu::ShaderStages::COMPUTE,
+            ty: wgpu::BindingType::Buffer {
+                ty: wgpu::BufferBindingType::Uniform,
+                has_dynamic_offset: false,
+                min_binding_size: None,
+            },
+            count: None,
+        });
+        let scope = dev.push_error_scope(wgpu::ErrorFilter::Validation);
+        let layout = dev.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("step"),
+            entries: &entries,
+        });
+        let pipeline_layout = dev.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("step"),
+            bind_group_layouts: &[Some(&layout)],
+            immediate_size: 0,
+        });
+        let module = dev.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("step.wgsl"),
+            source: wgpu::ShaderSource::Wgsl(STEP_WGSL.into()),
+        });
+        let pipelines = KERNELS
+            .iter()
+            .map(|name| {
+                dev.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                    label: Some(name),
+                    layout: Some(&pipeline_layout),
+                    module: &module,
+                    entry_point: Some(name),
+                    compilation_options: Default::default(),
+                    cache: None,
+                })
+            })
+            .collect();
+        if let Some(e) = pollster::block_on(scope.pop()) {
+            return Err(GpuError::Kernel {
+                kernel: "step",
+                reason: e.to_string(),
+            });
+        }
+        let table = PairTable::new(world.device_view().laws);
+        let init = |label: &str, bytes: &[u8], usage: wgpu::BufferUsages| {
+            dev.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some(label),
+                contents: bytes,
+                usage,
+            })
+        };
+        let storage_u = wgpu::BufferUsages::STORAGE;
+        let pair_f = init("pair f64", bytemuck::cast_slice(table.f()), storage_u);
+        let pair_u = init("pair u32", bytemuck::cast_slice(table.u()), storage_u);
+        let curve = init(
+            "jkr curve",
+            bytemuck::cast_slice(&jkr_curve_table()),
+            storage_u,
+        );
+        let params = dev.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("step params"),
+            size: 32,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let flags = dev.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("flags"),
+            size: 16,
+            usage: wgpu::BufferUsages::STORAGE
+                | wgpu::BufferUsages::COPY_DST
+                | wgpu::BufferUsages::COPY_SRC,
+            mapped_at_creation: false,
+        });
+        let flags_staging = dev.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("flags read back"),
+            size: 16,
+            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        Ok(GpuWorld {
+            ctx,
+            host: world,
+            pipelines,
+            layout,
+            pair_f,
+            pair_u,
+            curve,
+            params,
+            flags,
+            flags_staging,
+            bufs: Buffers::default(),
+            bind: None,
+            counts: Counts::default(),
+            dt: None,
+            host_stale: false,
+            steps: 0,
+        })
+    }
+
+    /// The adapter this world runs on.
+    pub fn context(&self) -> &GpuContext {
+        &self.ctx
+    }
+
+    /// Steps made on the device.
+    pub fn device_steps(&self) -> u64 {
+        self.steps
+    }
+
+    /// The host mirror brought up to date (a transfer from the device when it is ahead).
+    pub fn world(&mut self) -> Result<&World, GpuError> {
+        self.download()?;
+        Ok(&self.host)
+    }
+
+    /// The world, brought back from the device.
+    pub fn into_world(mut self) -> Result<World, GpuError> {
+        self.download()?;
+        Ok(self.host)
+    }
+
+    /// Advances `n` steps of `dt` (s) on the device.
+    pub fn run(&mut self, dt: f64, n: u64) -> Result<(), EngineError> {
+        if n == 0 {
+            return Ok(());
+        }
+        if self.dt != Some(dt) {
+            self.download().map_err(to_gpu)?;
+            self.host.prepare(dt)?;
+            self.upload(dt).map_err(to_gpu)?;
+        }
+        for _ in 0..n {
+            self.step(dt)?;
+        }
+        Ok(())
+    }
+
+    fn step(&mut self, dt: f64) -> Result<(), EngineError> {
+        let flags = self.dispatch(&[0]).map_err(to_gpu)?;
+        self.host_stale = true;
+        if flags & FLAG_REBUILD != 0 {
+            self.download().map_err(to_gpu)?;
+            self.host.device_rebuild()?;
+            self.upload(dt).map_err(to_gpu)?;
+        }
+        let flags = self.dispatch(&[1, 2, 3]).map_err(to_gpu)?;
+        if flags & FLAG_OVERLAP != 0 {
+            // the second kick was not made: the mirror diagnoses the drifted state
+            self.download().map_err(to_gpu)?;
+            self.host.device_forces(dt)?;
+            return Err(EngineError::Backend {
+                backend: "gpu".into(),
+                reason: "the device saw an overlap beyond the limit that the host did not".into(),
+            });
+        }
+        self.host.device_step_done(dt);
+        self.steps += 1;
+        Ok(())
+    }
+
+    /// Runs kernels `which` (indices into [`KERNELS`]) in order and returns the flag word.
+    fn dispatch(&mut self, which: &[usize]) -> Result<u32, GpuError> {
+        let bind = self.bind.as_ref().expect("uploaded before stepping");
+        let q = &self.ctx.queue;
+        q.write_buffer(&self.flags, 0, bytemuck::cast_slice(&[0u32; 4]));
+        let mut enc = self
+            .ctx
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor::default());
+        {
+            let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some("step"),
+                timestamp_writes: None,
+            });
+            pass.set_bind_group(0, bind, &[]);
+            for &k in which {
+                let count = match k {
+                    1 => self.counts.pairs,
+                    2 => self.counts.walls,
+                    _ => self.counts.n,
+                };
+                if count == 0 {
+                    continue;
+                }
+                let (gx, gy) = grid(count);
+                pass.set_pipeline(&self.pipelines[k]);
+                pass.dispatch_workgroups(gx, gy, 1);
+            }
+        }
+        enc.copy_buffer_to_buffer(&self.flags, 0, &self.flags_staging, 0, 16);
+        q.submit([enc.finish()]);
+        let slice = self.flags_staging.slice(..);
+        let (tx, rx) = std::sync::mpsc::channel();
+        slice.map_async(wgpu::MapMode::Read, move |r| {
+            let _ = tx.send(r);
+        });
+        let err = |reason: String| GpuError::Kernel {
+            kernel: "step flags",
+            reason,
+        };
+        self.ctx
+            .device
+            .poll(wgpu::PollType::wait_indefinitely())
+            .map_err(|e| err(e.to_string()))?;
+        rx.recv()
+            .map_err(|e| err(e.to_string()))?
+            .map_err(|e| err(e.to_string()))?;
+        let word = {
+            let view = self
+                .flags_staging
+                .get_mapped_range(..)
+                .map_err(|e| err(e.to_string()))?;
+            bytemuck::pod_read_unaligned::<u32>(&view[..4])
+        };
+        self.flags_staging.unmap();
+        Ok(word)
+    }
+
+    /// Uploads the mirror's state, lists and histories (after a build) for steps of `dt`.
+    fn upload(&mut self, dt: f64) -> Result<(), GpuError> {
+        let v = self.host.device_view();
+        let up = Upload::new(&v, dt);
+        let dev = &self.ctx.device;
+        let q = &self.ctx.queue;
+        let mut grown = self.bind.is_none();
+        let rw = wgpu::BufferUsages::STORAGE
+            | wgpu::BufferUsages::COPY_DST
+            | wgpu::BufferUsages::COPY_SRC;
+        let mut put = |slot: &mut Option<wgpu::Buffer>, label: &str, bytes: &[u8]| {
+            let size = (bytes.len() as u64).max(32);
+            if slot.as_ref().is_none_or(|b| b.size() < size) {
+                *slot = Some(dev.create_buffer(&wgpu::BufferDescriptor {
+                    label: Some(label),
+                    size: size.next_power_of_two(),
+                    usage: rw,
+                    mapped_at_creation: false,
+                }));
+                grown = true;
+            }
+            if !bytes.is_empty() {
+                q.write_buffer(slot.as_ref().expect("just made"), 0, bytes);
+            }
+        };
+        let b = &mut self.bufs;
+        put(&mut b.globals, "globals", bytemuck::cast_slice(&up.globals));
+        put(&mut b.state, "state", bytemuck::cast_slice(&up.state));
+        put(&mut b.konst, "konst", bytemuck::cast_slice(&up.konst));
+        put(
+            &mut b.pairs_u,
+            "pairs u32",
+            bytemuck::cast_slice(&up.pairs_u),
+        );
+        put(
+            &mut b.pairs_x,
+            "pairs f64",
+            bytemuck::cast_slice(&up.pairs_x),
+        );
+        put(&mut b.index_u, "index", bytemuck::cast_slice(&up.index_u));
+        put(&mut b.wcon_u, "walls u32", bytemuck::cast_slice(&up.wcon_u));
+        put(&mut b.wcon_x, "walls f64", bytemuck::cast_slice(&up.wcon_x));
+        q.write_buffer(&self.params, 0, bytemuck::cast_slice(&up.params));
+        if grown {
+            let b = &self.bufs;
+            self.bind = Some(dev.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("step"),
+                layout: &self.layout,
+                entries: &[
+                    entry(0, &self.pair_f),
+                    entry(1, &self.pair_u),
+                    entry(2, &self.curve),
+                    entry(3, buf(&b.globals)),
+                    entry(4, buf(&b.state)),
+                    entry(5, buf(&b.konst)),
+                    entry(6, buf(&b.pairs_u)),
+                    entry(7, buf(&b.pairs_x)),
+                    entry(8, buf(&b.index_u)),
+                    entry(9, buf(&b.wcon_u)),
+                    entry(10, buf(&b.wcon_x)),
+                    entry(11, &self.flags),
+                    entry(12, &self.params),
+                ],
+            }));
+        }
+        self.counts = up.counts;
+        self.dt = Some(dt);
+        self.host_stale = true;
+        Ok(())
+    }
+
+    /// Writes the device's state, histories and wall loads into the mirror.
+    fn download(&mut self) -> Result<(), GpuError> {
+        if !self.host_stale {
+            return Ok(());
+        }
+        let c = self.counts;
+        let b = &self.bufs;
+        let state = read_back::<f64>(&self.ctx, buf(&b.state), c.n * ST)?;
+        let pairs_u = read_back::<u32>(&self.ctx, buf(&b.pairs_u), c.pairs * 4)?;
+        let pairs_x = read_back::<f64>(&self.ctx, buf(&b.pairs_x), c.pairs * PX)?;
+        let wcon_u = read_back::<u32>(&self.ctx, buf(&b.wcon_u), c.walls * 4)?;
+        let wcon_x = read_back::<f64>(&self.ctx, buf(&b.wcon_x), c.walls * WX)?;
+        let s = self.host.device_state_mut();
+        let v3 = |a: &[f64], k: usize| DVec3::new(a[k], a[k + 1], a[k + 2]);
+        for i in 0..c.n {
+            let o = i * ST;
+            s.pos[i] = v3(&state, o);
+            s.vel[i] = v3(&state, o + 3);
+            s.omega[i] = v3(&state, o + 6);
+            s.vel_pred[i] = v3(&state, o + 9);
+            s.force[i] = v3(&state, o + 12);
+            s.torque[i] = v3(&state, o + 15);
+            s.elastic[i] = state[o + 21];
+        }
+        for k in 0..c.pairs {
+            let o = k * PX;
+            s.pair_history[k] = ContactHistory {
+                shear: [pairs_x[o + 16], pairs_x[o + 17], pairs_x[o + 18]],
+                bonded: pairs_u[k * 4 + 3] != 0,
+            };
+        }
+        for w in s.walls.iter_mut() {
+            w.force = DVec3::ZERO;
+            w.torque = DVec3::ZERO;
+        }
+        for k in 0..c.walls {
+            let o = k * WX;
+            s.wall_history[k] = ContactHistory {
+                shear: [wcon_x[o + 13], wcon_x[o + 14], wcon_x[o + 15]],
+                bonded: wcon_u[k * 4 + 2] != 0,
+            };
+            if wcon_u[k * 4 + 3] != 0 {
+                // forces.rs `walls`: the wall feels −F at the contact point
+                let wall = &mut s.walls[wcon_u[k * 4 + 1] as usize];
+                let f = v3(&wcon_x, o);
+                let point = v3(&wcon_x, o + 10);
+                wall.force -= f;
+                wall.torque += (point - wall.reference_point()).cross(-f);
+            }
+        }
+        self.host_stale = false;
+        Ok(())
+    }
+}
+
+/// A buffer that [`GpuWorld::upload`] has made.
+fn buf(o: &Option<wgpu::Buffer>) -> &wgpu::Buffer {
+    o.as_ref().expect("made by the first upload")
+}
+
+/// The host-side arrays of one upload (see the layouts in `shaders/step.wgsl`).
+struct Upload {
+    globals: Vec<f64>,
+    state: Vec<f64>,
+    konst: Vec<f64>,
+    pairs_u: Vec<u32>,
+    pairs_x: Vec<f64>,
+    index_u: Vec<u32>,
+    wcon_u: Vec<u32>,
+    wcon_x: Vec<f64>,
+    params: [u32; 8],
+    counts: Counts,
+}
+
+impl Upload {
+    fn new(v: &DeviceView, dt: f64) -> Self {
+        let p = v.particles;
+        let n = p.len();
+        let nm = v.materials;
+        let npairs = v.pair_js.len();
+        let nwc = v.wall_particle.len();
+        let mut globals = vec![0.0; G_REACH + nm * nm];
+        globals[..3].copy_from_slice(&v.gravity.to_array());
+        globals[3] = dt;
+        globals[4] = 0.5 * dt;
+        globals[5] = v.half_skin * v.half_skin;
+        globals[6] = v.overlap_limit;
+        for (k, s) in v.shifts.iter().enumerate() {
+            globals[G_SHIFTS + 3 * k..G_SHIFTS + 3 * k + 3].copy_from_slice(&s.to_array());
+        }
+        globals[G_REACH..G_REACH + nm * nm].copy_from_slice(&v.reach[..nm * nm]);
+        let walls_base = globals.len();
+        for w in v.walls {
+            let tilth_dem::Boundary::Plane(pl) = &w.boundary;
+            let mut e = [0.0; WALL_F];
+            e[..3].copy_from_slice(&pl.point.to_array());
+            e[3..6].copy_from_slice(&pl.normal.to_array());
+            if let Some(x) = &pl.extent {
+                // walls.rs `signed_distance`: v = n × u
+                e[6..9].copy_from_slice(&x.u.to_array());
+                e[9..12].copy_from_slice(&pl.normal.cross(x.u).to_array());
+                e[12] = x.half_u;
+                e[13] = x.half_v;
+                e[14] = 1.0;
+            }
+            e[15] = w.material as f64;
+            globals.extend_from_slice(&e);
+        }
+        let mut state = vec![0.0; n * ST];
+        let mut konst = vec![0.0; n * KN];
+        for i in 0..n {
+            let s = &mut state[i * ST..(i + 1) * ST];
+            for (k, x) in [
+                p.pos[i],
+                p.vel[i],
+                p.omega[i],
+                v.vel_pred[i],
+                p.force[i],
+                p.torque[i],
+                v.at_build[i],
+            ]
+            .iter()
+            .enumerate()
+            {
+                s[3 * k..3 * k + 3].copy_from_slice(&x.to_array());
+            }
+            s[21] = v.elastic[i];
+            let k = &mut konst[i * KN..(i + 1) * KN];
+            k[0] = p.radius[i];
+            k[1] = p.mass[i];
+            k[2] = p.inv_mass[i];
+            k[3] = p.inertia[i];
+            k[4] = p.inv_inertia[i];
+            k[5] = p.radius[i].cbrt();
+            k[6] = p.material[i] as f64;
+        }
+        // pairs in list order, with R*^{1/3} as the CPU's RadiusCache has it
+        let mut pairs_u = Vec::with_capacity(npairs * 4);
+        let mut pairs_x = vec![0.0; npairs * PX];
+        let mut jcount = vec![0u32; n + 1];
+        for i in 0..n {
+            for k in v.pair_offsets[i] as usize..v.pair_offsets[i + 1] as usize {
+                let j = v.pair_js[k] as usize;
+                let law = p.material[i] as u32 * nm as u32 + p.material[j] as u32;
+                let h = &v.pair_history[k];
+                pairs_u.extend_from_slice(&[
+                    i as u32,
+                    j as u32,
+                    v.pair_image[k] as u32 | (law << 8),
+                    h.bonded as u32,
+                ]);
+                let x = &mut pairs_x[k * PX..(k + 1) * PX];
+                x[16..19].copy_from_slice(&h.shear);
+                let (ri, rj) = (p.radius[i], p.radius[j]);
+                x[19] = (ri * rj / (ri + rj)).cbrt();
+                jcount[j + 1] += 1;
+            }
+        }
+        // index: row offsets | j-role offsets | wall offsets | j-role pair indices
+        let mut index_u = Vec::with_capacity(3 * (n + 1) + npairs);
+        index_u.extend_from_slice(&v.pair_offsets[..n + 1]);
+        for j in 0..n {
+            jcount[j + 1] += jcount[j];
+        }
+        index_u.extend_from_slice(&jcount);
+        let mut wall_off = vec![0u32; n + 1];
+        for &i in v.wall_particle {
+            wall_off[i as usize + 1] += 1;
+        }
+        for i in 0..n {
+            wall_off[i + 1] += wall_off[i];
+        }
+        index_u.extend_from_slice(&wall_off);
+        let incid_base = index_u.len();
+        index_u.resize(incid_base + npairs, 0);
+        let mut fill = jcount.clone();
+        for k in 0..npairs {
+            let j = v.pair_js[k] as usize;
+            index_u[incid_base + fill[j] as usize] = k as u32;
+            fill[j] += 1;
+        }
+        let mut wcon_u = Vec::with_capacity(nwc * 4);
+        let mut wcon_x = vec![0.0; nwc * WX];
+        for c in 0..nwc {
+            let h = &v.wall_history[c];
+            wcon_u.extend_from_slice(&[
+                v.wall_particle[c],
+                v.wall_index[c] as u32,
+                h.bonded as u32,
+                0,
+            ]);
+            wcon_x[c * WX + 13..c * WX + 16].copy_from_slice(&h.shear);
+        }
+        let params = [
+            n as u32,
+            npairs as u32,
+            nwc as u32,
+            nm as u32,
+            walls_base as u32,
+            (n + 1) as u32,
+            2 * (n + 1) as u32,
+            incid_base as u32,
+        ];
+        Upload {
+            globals,
+            state,
+            konst,
+            pairs_u,
+            pairs_x,
+            index_u,
+            wcon_u,
+            wcon_x,
+            params,
+            counts: Counts {
+                n,
+                pairs: npairs,
+                walls: nwc,
+            },
+        }
+    }
+}
+
+impl Engine for GpuWorld {
+    fn backend(&self) -> &str {
+        "gpu"
+    }
+
+    fn run(&mut self, dt: f64, n: u64) -> Result<(), EngineError> {
+        GpuWorld::run(self, dt, n)
+    }
+
+    fn world(&mut self) -> Result<&World, EngineError> {
+        GpuWorld::world(self).map_err(to_gpu)
+    }
+}
