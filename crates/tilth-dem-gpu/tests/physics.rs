@@ -101,8 +101,8 @@ fn pair_impact(e: f64, v: f64, per_contact: f64) -> Option<(f64, f64)> {
             t_out = Some(w.time() - gap / vrel);
         }
         prev = touching;
-        if t_out.is_some() {
-            return Some((vrel / v, t_out.unwrap() - t_in.unwrap()));
+        if let Some(out) = t_out {
+            return Some((vrel / v, out - t_in.expect("touched before it parted")));
         }
     }
     panic!("the spheres did not separate (e = {e}, v = {v})");
