@@ -55,13 +55,13 @@ const STEP_WGSL: &str = concat!(
 
 const KERNELS: [&str; 4] = ["kick_drift", "pair_forces", "wall_forces", "gather_kick"];
 
-/// Threads per workgroup of the step kernels.
-const WORKGROUP: u32 = 64;
+/// Threads per workgroup of the step kernels unless [`GpuWorld::with_workgroup`] says otherwise.
+pub const DEFAULT_WORKGROUP: u32 = 64;
 /// The most workgroups along one dispatch axis.
 const MAX_GROUPS_X: u32 = 65_535;
 
-fn grid(count: usize) -> (u32, u32) {
-    let groups = (count as u32).div_ceil(WORKGROUP);
+fn grid(count: usize, workgroup: u32) -> (u32, u32) {
+    let groups = (count as u32).div_ceil(workgroup);
     if groups <= MAX_GROUPS_X {
         (groups, 1)
     } else {
@@ -111,6 +111,8 @@ pub struct GpuWorld {
     host_stale: bool,
     /// Device steps made (for the profile).
     steps: u64,
+    /// Threads per workgroup of the step kernels.
+    workgroup: u32,
 }
 
 fn to_gpu(e: GpuError) -> EngineError {
@@ -125,6 +127,22 @@ impl GpuWorld {
     /// backend does not run yet (moving bodies, sleeping particles) and for an adapter with too
     /// few storage-buffer bindings.
     pub fn new(ctx: GpuContext, world: World) -> Result<Self, GpuError> {
+        Self::with_workgroup(ctx, world, DEFAULT_WORKGROUP)
+    }
+
+    /// As [`GpuWorld::new`], with `workgroup` threads per workgroup (1 … the device's limit);
+    /// the results are the same bits for any size.
+    pub fn with_workgroup(ctx: GpuContext, world: World, workgroup: u32) -> Result<Self, GpuError> {
+        let max = ctx
+            .device
+            .limits()
+            .max_compute_invocations_per_workgroup
+            .min(ctx.device.limits().max_compute_workgroup_size_x);
+        if !(1..=max).contains(&workgroup) {
+            return Err(GpuError::Input(format!(
+                "workgroup = {workgroup} threads is outside the device's range [1, {max}]"
+            )));
+        }
         if let Some(why) = world.device_unsupported() {
             return Err(GpuError::Input(why));
         }
@@ -194,7 +212,10 @@ impl GpuWorld {
                     layout: Some(&pipeline_layout),
                     module: &module,
                     entry_point: Some(name),
-                    compilation_options: Default::default(),
+                    compilation_options: wgpu::PipelineCompilationOptions {
+                        constants: &[("WORKGROUP", workgroup as f64)],
+                        ..Default::default()
+                    },
                     cache: None,
                 })
             })
@@ -258,6 +279,7 @@ impl GpuWorld {
             dt: None,
             host_stale: false,
             steps: 0,
+            workgroup,
         })
     }
 
@@ -346,7 +368,7 @@ impl GpuWorld {
                 if count == 0 {
                     continue;
                 }
-                let (gx, gy) = grid(count);
+                let (gx, gy) = grid(count, self.workgroup);
                 pass.set_pipeline(&self.pipelines[k]);
                 pass.dispatch_workgroups(gx, gy, 1);
             }

@@ -219,9 +219,10 @@ fn one_step_and_200_steps_agree_with_the_cpu_engine() {
 }
 
 #[test]
-fn gpu_runs_are_bit_identical_and_resume_on_either_backend() {
-    let Some(ctx) = context_or_skip("gpu_runs_are_bit_identical_and_resume_on_either_backend")
-    else {
+fn gpu_runs_are_bit_identical_for_any_workgroup_and_resume_on_either_backend() {
+    let Some(ctx) = context_or_skip(
+        "gpu_runs_are_bit_identical_for_any_workgroup_and_resume_on_either_backend",
+    ) else {
         return;
     };
     let (w, dt) = bed(false);
@@ -236,6 +237,19 @@ fn gpu_runs_are_bit_identical_and_resume_on_either_backend() {
     let mut again = GpuWorld::new(ctx, w).unwrap();
     again.run(dt, 150).unwrap();
     assert_eq!(again.world().unwrap().clone_state_bits(), reference);
+
+    // other workgroup sizes: the same bits
+    for wg in [1, 32, 256] {
+        let ctx = tilth_dem_gpu::GpuContext::new().unwrap();
+        let (w, _) = bed(false);
+        let mut other = GpuWorld::with_workgroup(ctx, w, wg).unwrap();
+        other.run(dt, 150).unwrap();
+        assert_eq!(
+            other.world().unwrap().clone_state_bits(),
+            reference,
+            "workgroup {wg}"
+        );
+    }
 
     // 75 steps, a checkpoint, a new device world from it, 75 more: the same bits
     let ctx = tilth_dem_gpu::GpuContext::new().unwrap();
@@ -266,6 +280,12 @@ fn what_the_device_does_not_run_is_refused_with_the_reason() {
     let (w, _) = bed(true);
     let err = GpuWorld::new(ctx, w).err().expect("sleep is refused");
     assert!(err.to_string().contains("sleeping particles"), "{err}");
+    let ctx = tilth_dem_gpu::GpuContext::new().unwrap();
+    let (w, _) = bed(false);
+    let err = GpuWorld::with_workgroup(ctx, w, 0)
+        .err()
+        .expect("no threads is refused");
+    assert!(err.to_string().contains("workgroup = 0"), "{err}");
 }
 
 /// The state's bits by id, for comparisons of whole runs.

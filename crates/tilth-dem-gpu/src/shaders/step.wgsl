@@ -22,6 +22,10 @@
 //                    reach 89 (nm²), walls at params.walls_base (16 per wall:
 //                    point 0, normal 3, u 6, v 9, ½u 12, ½v 13, has extent 14, material 15)
 
+// Threads per workgroup, set by the host when it makes the pipelines (GpuWorld::with_workgroup);
+// the results do not depend on it (no thread reads another's partial sums).
+override WORKGROUP: u32 = 64u;
+
 const ST: u32 = 24u;
 const KN: u32 = 8u;
 const PX: u32 = 20u;
@@ -65,7 +69,7 @@ struct StepParams {
 @group(0) @binding(12) var<uniform> params: StepParams;
 
 fn thread_index(gid: vec3<u32>, nwg: vec3<u32>) -> u32 {
-    return gid.y * (nwg.x * 64u) + gid.x;
+    return gid.y * (nwg.x * WORKGROUP) + gid.x;
 }
 
 fn st3(base: u32) -> vec3<f64> {
@@ -109,7 +113,7 @@ fn overlap_seen() -> bool {
 // The first half kick with the velocity prediction (integrate.rs `kick_predict_one`), the
 // drift x += dt v and the rebuild test |x − x_build|² > (½ skin)² (`drift`; NaN rebuilds, and
 // the host's rebuild then diagnoses it).
-@compute @workgroup_size(64)
+@compute @workgroup_size(WORKGROUP)
 fn kick_drift(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>) {
     let i = thread_index(gid, nwg);
     if i >= params.n || overlap_seen() {
@@ -140,7 +144,7 @@ fn clear_pair(o: u32) {
 
 // One listed pair i < j (forces.rs `Kernel::pair_cached`): the pair's force on i, both
 // torques, both rolling torques and the energy go to pairs_x; the history is updated in place.
-@compute @workgroup_size(64)
+@compute @workgroup_size(WORKGROUP)
 fn pair_forces(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>) {
     let k = thread_index(gid, nwg);
     if k >= params.npairs {
@@ -223,7 +227,7 @@ fn pair_forces(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workg
 }
 
 // One particle–wall candidate (forces.rs `Kernel::wall`; `Plane::signed_distance`).
-@compute @workgroup_size(64)
+@compute @workgroup_size(WORKGROUP)
 fn wall_forces(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>) {
     let c = thread_index(gid, nwg);
     if c >= params.nwc {
@@ -291,7 +295,7 @@ fn wall_forces(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workg
 // A particle's forces in a fixed order: its pairs as j (ascending pair index), then its own
 // row (i), then its walls in list order; the rolling clamp |τ_roll| ≤ I|ω|/dt
 // (forces.rs `clamp_rolling`); the second half kick (integrate.rs `kick_one`).
-@compute @workgroup_size(64)
+@compute @workgroup_size(WORKGROUP)
 fn gather_kick(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>) {
     let i = thread_index(gid, nwg);
     if i >= params.n || overlap_seen() {
