@@ -8,10 +8,11 @@
 //! to date only at a build, a stop, or when [`GpuWorld::world`] is asked for.
 //!
 //! One step on the device (the CPU's `World::step`, kernel by kernel):
-//! `kick_drift` (½ kick, velocity prediction, drift, rebuild test) → read the flags → [host
-//! rebuild, upload] → `pair_forces` → `wall_forces` → `gather_kick` (each particle sums its
-//! contacts in a fixed order, the rolling clamp, ½ kick) → read the flags (an overlap beyond
-//! the limit stops the step before its second kick; the mirror then gives the diagnosis).
+//! `kick_drift` (½ kick, velocity prediction, drift, rebuild test) → [host rebuild, upload] →
+//! `pair_forces` → `wall_forces` → `gather_kick` (each particle sums its contacts in a fixed
+//! order, the rolling clamp, ½ kick). The forces of one step and the next step's `kick_drift`
+//! go in one submission with one read of the flag word (an overlap beyond the limit stops the
+//! step before its second kick; the mirror then gives the diagnosis).
 //!
 //! Determinism: there are no atomics on values, only a flag word; each particle's sum runs in
 //! an order fixed by the host's lists. The same device, driver and binary give the same bits
@@ -306,6 +307,13 @@ impl GpuWorld {
     }
 
     /// Advances `n` steps of `dt` (s) on the device.
+    ///
+    /// One round trip to the host per step: the forces, the second half kick and the next
+    /// step's first half kick and drift go in one submission, whose flag word says both
+    /// whether this step saw an overlap beyond the limit (then neither kick ran, and the mirror
+    /// diagnoses the drifted state) and whether the next step needs a neighbour build. The
+    /// last step of a call does not drift ahead, so that the state between calls is that at
+    /// the end of a step.
     pub fn run(&mut self, dt: f64, n: u64) -> Result<(), EngineError> {
         if n == 0 {
             return Ok(());
@@ -315,32 +323,40 @@ impl GpuWorld {
             self.host.prepare(dt)?;
             self.upload(dt).map_err(to_gpu)?;
         }
-        for _ in 0..n {
-            self.step(dt)?;
+        // the first step's half kick and drift
+        let flags = self.dispatch(&[0]).map_err(to_gpu)?;
+        self.host_stale = true;
+        self.rebuild_if(flags, dt)?;
+        for s in 0..n {
+            let last = s + 1 == n;
+            let kernels: &[usize] = if last { &[1, 2, 3] } else { &[1, 2, 3, 0] };
+            let flags = self.dispatch(kernels).map_err(to_gpu)?;
+            if flags & FLAG_OVERLAP != 0 {
+                // neither kick was made: the mirror diagnoses the drifted state
+                self.download().map_err(to_gpu)?;
+                self.host.device_forces(dt)?;
+                return Err(EngineError::Backend {
+                    backend: "gpu".into(),
+                    reason: "the device saw an overlap beyond the limit that the host did not"
+                        .into(),
+                });
+            }
+            self.host.device_step_done(dt);
+            self.steps += 1;
+            if !last {
+                self.rebuild_if(flags, dt)?;
+            }
         }
         Ok(())
     }
 
-    fn step(&mut self, dt: f64) -> Result<(), EngineError> {
-        let flags = self.dispatch(&[0]).map_err(to_gpu)?;
-        self.host_stale = true;
+    /// The neighbour build of the step whose drift set `flags`, on the host mirror.
+    fn rebuild_if(&mut self, flags: u32, dt: f64) -> Result<(), EngineError> {
         if flags & FLAG_REBUILD != 0 {
             self.download().map_err(to_gpu)?;
             self.host.device_rebuild()?;
             self.upload(dt).map_err(to_gpu)?;
         }
-        let flags = self.dispatch(&[1, 2, 3]).map_err(to_gpu)?;
-        if flags & FLAG_OVERLAP != 0 {
-            // the second kick was not made: the mirror diagnoses the drifted state
-            self.download().map_err(to_gpu)?;
-            self.host.device_forces(dt)?;
-            return Err(EngineError::Backend {
-                backend: "gpu".into(),
-                reason: "the device saw an overlap beyond the limit that the host did not".into(),
-            });
-        }
-        self.host.device_step_done(dt);
-        self.steps += 1;
         Ok(())
     }
 
