@@ -723,4 +723,8 @@ impl Engine for GpuWorld {
     fn world(&mut self) -> Result<&World, EngineError> {
         GpuWorld::world(self).map_err(to_gpu)
     }
+
+    fn into_world(self: Box<Self>) -> Result<World, EngineError> {
+        GpuWorld::into_world(*self).map_err(to_gpu)
+    }
 }

@@ -34,6 +34,10 @@ pub trait Engine {
     /// The state after the last completed step, as a [`World`] (for a device backend, its
     /// host mirror brought up to date: a transfer, so call it at save times, not every step).
     fn world(&mut self) -> Result<&World, EngineError>;
+
+    /// The world itself, brought up to date, for what only the CPU engine does (adding or
+    /// removing particles, tools, saving a bed).
+    fn into_world(self: Box<Self>) -> Result<World, EngineError>;
 }
 
 impl Engine for World {
@@ -47,5 +51,9 @@ impl Engine for World {
 
     fn world(&mut self) -> Result<&World, EngineError> {
         Ok(self)
+    }
+
+    fn into_world(self: Box<Self>) -> Result<World, EngineError> {
+        Ok(*self)
     }
 }

@@ -1,6 +1,7 @@
 //! A tillage study (SPEC §5–6): scenario files, validated; later the soil bed, zones, sensors,
 //! outputs and the run loop. Knows the engine and the geometry, not the command line.
 
+pub mod backend;
 pub mod bed;
 pub mod build;
 pub mod output;

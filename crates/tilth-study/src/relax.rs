@@ -91,7 +91,14 @@ fn relax_at(
         "relaxing the bed under the run's contact law: {steps} steps of {:.3e} s ({:.3} × Rayleigh step) …",
         ts.dt, ts.fraction
     ));
-    world.run(ts.dt, steps).map_err(RunError::Stopped)?;
+    let stopped = |e: tilth_dem::EngineError| match e {
+        tilth_dem::EngineError::Diagnosis(d) => RunError::Stopped(d),
+        other => RunError::Invalid(other.to_string()),
+    };
+    let mut engine = crate::backend::engine(world, s.performance.backend, "relaxing the bed")
+        .map_err(stopped)?;
+    engine.run(ts.dt, steps).map_err(stopped)?;
+    let world = engine.into_world().map_err(stopped)?;
     let (positions, _) = crate::bed::in_id_order(world.particles());
     if positions.len() != bed.positions.len() {
         return Err(RunError::Invalid(format!(

@@ -600,6 +600,43 @@ pub struct PerformanceSpec {
     /// `sleep = {}` takes the defaults.
     #[serde(default)]
     pub sleep: Option<SleepSpec>,
+    /// Engine backend: "cpu" (default) or "gpu" (`tilth_dem_gpu::GpuWorld`, issue 15). The GPU
+    /// backend runs spheres and walls: the bed's settling phases; a phase with tools (the lid
+    /// that presses a bed, the tillage run) stays on the CPU and says so.
+    #[serde(default)]
+    pub backend: Backend,
+}
+
+/// Which engine runs the steps (`[performance] backend`; `--backend` on the command line).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Backend {
+    /// The CPU engine, `tilth_dem::World`.
+    #[default]
+    Cpu,
+    /// The GPU engine, `tilth_dem_gpu::GpuWorld` (adapter by `WGPU_BACKEND`, Vulkan by default).
+    Gpu,
+}
+
+impl Backend {
+    /// The name as a scenario spells it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Backend::Cpu => "cpu",
+            Backend::Gpu => "gpu",
+        }
+    }
+
+    /// `cpu` or `gpu`; anything else is an error naming the allowed values.
+    pub fn parse(s: &str) -> Result<Backend, String> {
+        match s {
+            "cpu" => Ok(Backend::Cpu),
+            "gpu" => Ok(Backend::Gpu),
+            other => Err(format!(
+                "backend = {other:?} is not allowed; use cpu or gpu"
+            )),
+        }
+    }
 }
 
 /// Sleeping particles: slower than `speed` for `steps` steps and not near a moving tool; a

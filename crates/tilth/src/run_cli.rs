@@ -40,6 +40,11 @@ pub struct RunArgs {
     /// Override the scenario's thread count.
     #[arg(long)]
     threads: Option<usize>,
+    /// Override the scenario's engine backend (`[performance] backend`): cpu or gpu. The GPU
+    /// backend runs the phases without tools (making and relaxing the bed); the tillage itself
+    /// stays on the CPU until the device runs tools (issue 15).
+    #[arg(long)]
+    backend: Option<String>,
     /// Print where the stepping's wall time went, per stage (also in summary.json, `profile`).
     #[arg(long)]
     profile: bool,
@@ -66,6 +71,10 @@ enum BedCommand {
         /// density reaches `bed.bulk_density`.
         #[arg(long)]
         settle_friction: Option<f64>,
+        /// Engine backend for the settling: cpu or gpu (default: the scenario's
+        /// `[performance] backend`). The lid that presses a bed, a tool, stays on the CPU.
+        #[arg(long)]
+        backend: Option<String>,
     },
 }
 
@@ -120,6 +129,11 @@ impl Observer for Terminal {
     }
 }
 
+/// `--backend`: cpu or gpu, else an input error naming the option.
+fn parse_backend(b: &str) -> anyhow::Result<tilth_study::backend::Backend> {
+    tilth_study::backend::Backend::parse(b).map_err(|e| input(format!("--{e}")))
+}
+
 pub fn run_cmd(args: RunArgs) -> anyhow::Result<()> {
     let name = args
         .scenario
@@ -130,6 +144,9 @@ pub fn run_cmd(args: RunArgs) -> anyhow::Result<()> {
             return Err(input(format!("--threads = {t}: allowed 1..=1024")));
         }
         scenario.threads = t;
+    }
+    if let Some(b) = &args.backend {
+        scenario.performance.backend = parse_backend(b)?;
     }
     let out = args
         .out
@@ -226,8 +243,12 @@ pub fn bed_cmd(args: BedArgs) -> anyhow::Result<()> {
             scenario,
             out,
             settle_friction,
+            backend,
         } => {
-            let s = load_scenario(&scenario)?;
+            let mut s = load_scenario(&scenario)?;
+            if let Some(b) = &backend {
+                s.performance.backend = parse_backend(b)?;
+            }
             // everything the bed needs, before minutes of work: the scenario, the sizes, the file
             let report = tilth_study::preflight::check(&s);
             for w in &report.warnings {

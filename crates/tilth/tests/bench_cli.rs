@@ -98,4 +98,17 @@ fn bad_bench_arguments_exit_with_code_2_and_name_the_option() {
     assert_eq!(out.status.code(), Some(2));
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("paper-cut") && err.contains("tools"), "{err}");
+    // `tilth run` and `tilth bed make` take the same backends
+    for args in [
+        &["run", "tiny", "--backend", "tpu"][..],
+        &["bed", "make", "default", "--backend", "tpu"][..],
+    ] {
+        let out = tilth(args);
+        assert_eq!(out.status.code(), Some(2), "{args:?}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            err.contains("--backend") && err.contains("cpu or gpu"),
+            "{err}"
+        );
+    }
 }

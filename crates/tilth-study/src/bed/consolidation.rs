@@ -123,9 +123,8 @@ fn attempt_at(
         }
         peak /= scenario.bin.size[0] * scenario.bin.size[1];
     }
-    let warnings = settle_to_rest(&mut world, scenario, dt, 1.0 / 3.0)?
-        .into_iter()
-        .collect();
+    let (world, warning) = settle_to_rest(world, scenario, dt, 1.0 / 3.0)?;
+    let warnings = warning.into_iter().collect();
     let (after, _) = super::in_id_order(world.particles());
     if after.len() != positions.len() {
         return Err(BedError::Diagnosis(Diagnosis {

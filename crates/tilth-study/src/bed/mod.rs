@@ -274,6 +274,9 @@ pub enum BedError {
     Engine(#[from] DemError),
     #[error("bed settling stopped: {0}")]
     Diagnosis(#[from] Diagnosis),
+    /// The engine backend failed (e.g. no GPU adapter for `backend = "gpu"`).
+    #[error("bed: {0}")]
+    Backend(String),
     #[error("bed: {0}")]
     Invalid(String),
     /// The target bulk density cannot be reached in this bin.
@@ -319,6 +322,15 @@ pub enum BedError {
     },
     #[error("bed file {path}: {message}")]
     File { path: String, message: String },
+}
+
+impl From<tilth_dem::EngineError> for BedError {
+    fn from(e: tilth_dem::EngineError) -> Self {
+        match e {
+            tilth_dem::EngineError::Diagnosis(d) => BedError::Diagnosis(d),
+            other => BedError::Backend(other.to_string()),
+        }
+    }
 }
 
 fn size_distribution(r: &RadiusSpec) -> SizeDistribution {
@@ -837,10 +849,8 @@ fn settled_pack(
         )
     });
     let dt = world.time_step(PACKING_STEP_FRACTION)?.dt;
-    let warnings = settle_to_rest(&mut world, scenario, dt, 0.5)?
-        .into_iter()
-        .collect();
-    Ok((SettledPack { world, radii }, warnings))
+    let (world, warning) = settle_to_rest(world, scenario, dt, 0.5)?;
+    Ok((SettledPack { world, radii }, warning.into_iter().collect()))
 }
 
 /// The radius a bed particle packs at (step 2 of the module doc), smaller than its own by
@@ -1062,14 +1072,15 @@ fn largest_mass(scenario: &Scenario) -> Result<f64, BedError> {
 
 /// Step 2 of the module doc: run `world` for at least `min_fraction` × `bed.settle_time` and
 /// then until at rest — mean kinetic energy per particle below that of a fall through 1 % of a
-/// radius — for at most [`SETTLE_TIME_CAP`] × `bed.settle_time` from now. Returns a warning when
-/// the pack was not at rest by then.
+/// radius — for at most [`SETTLE_TIME_CAP`] × `bed.settle_time` from now, on the scenario's
+/// backend (`[performance] backend`). Returns the world and a warning when the pack was not at
+/// rest by then.
 fn settle_to_rest(
-    world: &mut World,
+    world: World,
     scenario: &Scenario,
     dt: f64,
     min_fraction: f64,
-) -> Result<Option<String>, BedError> {
+) -> Result<(World, Option<String>), BedError> {
     let spec = bed_spec(scenario)?;
     // At least a part of `settle_time`, then until at rest, for at most SETTLE_TIME_CAP ×
     // `settle_time`: the density of a pack stopped while it still consolidates depends on when
@@ -1081,20 +1092,24 @@ fn settle_to_rest(
     let g = scenario.gravity.iter().map(|v| v * v).sum::<f64>().sqrt();
     let r_max = size_distribution(&spec.radius).max_radius();
     let rest = 0.01 * r_max * g * largest_mass(scenario)?;
+    let mut engine = crate::backend::engine(world, scenario.performance.backend, "settling")?;
     let mut done = 0u64;
     while done < max_steps {
-        world.run(dt, 200.min(max_steps - done))?;
+        engine.run(dt, 200.min(max_steps - done))?;
+        let world = engine.world()?;
         done = world.steps() - start;
         if done >= min_steps && world.energy().kinetic() / n < rest {
-            return Ok(None);
+            return Ok((engine.into_world()?, None));
         }
     }
-    Ok(Some(format!(
+    let world = engine.into_world()?;
+    let warning = format!(
         "the bed was not at rest after {:.3} s ({SETTLE_TIME_CAP} × bed.settle_time): mean \
          kinetic energy {:.3e} J per particle, at rest below {rest:.3e} J",
         world.time(),
         world.energy().kinetic() / n
-    )))
+    );
+    Ok((world, Some(warning)))
 }
 
 /// Step 3 of the module doc: remove the particles whose centre lies above the bed height and
