@@ -43,6 +43,20 @@ impl StageProfile {
             + self.diagnostics_s
     }
 
+    /// Adds `other`'s seconds and counts (e.g. an earlier invocation of a resumed run).
+    pub fn add(&mut self, other: &StageProfile) {
+        self.integrate_s += other.integrate_s;
+        self.neighbour_build_s += other.neighbour_build_s;
+        self.body_candidates_s += other.body_candidates_s;
+        self.pair_forces_s += other.pair_forces_s;
+        self.body_forces_s += other.body_forces_s;
+        self.walls_s += other.walls_s;
+        self.diagnostics_s += other.diagnostics_s;
+        self.steps += other.steps;
+        self.neighbour_builds += other.neighbour_builds;
+        self.body_candidate_builds += other.body_candidate_builds;
+    }
+
     /// (name, seconds) of each stage, in step order.
     pub fn stages(&self) -> [(&'static str, f64); 7] {
         [

@@ -95,6 +95,10 @@ struct LoopState {
     next_save: u64,
     /// Wall time spent before this invocation (s).
     wall_before_s: f64,
+    /// Where that wall time went, per stage (absent in checkpoints written before it was kept:
+    /// the profile then covers the invocations since).
+    #[serde(default)]
+    profile_before: Option<output::RunProfile>,
     total_steps: u64,
     save_every: u64,
     /// Steps between sensor readings (`sensors.interval`); 0 in checkpoints written before it
@@ -120,6 +124,20 @@ struct LoopState {
     load_sum_n: [f64; 3],
     #[serde(default)]
     load_steps: u64,
+}
+
+/// The stage profile of the whole run: the earlier invocations' (`profile_before`) and this
+/// one's so far (the study's stages in `now`, the engine's in the world).
+fn whole_profile(
+    state: &LoopState,
+    now: &output::RunProfile,
+    world: &tilth_dem::World,
+) -> output::RunProfile {
+    let mut p = state.profile_before.clone().unwrap_or_default();
+    let mut this = now.clone();
+    this.engine = *world.profile();
+    p.add(&this);
+    p
 }
 
 impl LoopState {
@@ -790,6 +808,7 @@ pub fn run(s: &Scenario, opts: &RunOptions, obs: &mut dyn Observer) -> Result<Su
     state = LoopState {
         next_save: 0,
         wall_before_s: 0.0,
+        profile_before: None,
         total_steps,
         save_every,
         sample_every,
@@ -1062,6 +1081,7 @@ fn run_loop(
             if world.steps() - last_checkpoint >= checkpoint_every {
                 let mut st = state.clone();
                 st.wall_before_s += started.elapsed().as_secs_f64();
+                st.profile_before = Some(whole_profile(&state, &profile, world));
                 write_checkpoint(dir, s, &ctx.record, world, &st)?;
                 last_checkpoint = world.steps();
             }
@@ -1095,8 +1115,10 @@ fn run_loop(
     }
     let wall = state.wall_before_s + started.elapsed().as_secs_f64();
     let finished = world.steps() >= end && stopped.is_none();
+    let whole = whole_profile(state, &profile, world);
     let mut st = state.clone();
     st.wall_before_s = wall;
+    st.profile_before = Some(whole.clone());
     if stopped.is_none() {
         write_checkpoint(dir, s, &ctx.record, world, &st)?;
     } else {
@@ -1123,8 +1145,7 @@ fn run_loop(
         state.started_unix_s,
         ctx.invocation_unix_s,
     );
-    profile.engine = *world.profile();
-    summary.profile = profile;
+    summary.profile = whole;
     if let Some(r) = &last_reading {
         let (record, masses) =
             read_response(s, state, world.time(), r, &dir.join("timeseries.csv"))?;

@@ -57,6 +57,7 @@ fn outputs(d: &Path) -> Vec<(String, Vec<u8>)> {
                         o.remove("provenance");
                         if let Some(st) = o.get_mut("state").and_then(|s| s.as_object_mut()) {
                             st.remove("wall_before_s");
+                            st.remove("profile_before");
                             st.remove("started_unix_s");
                         }
                     }
@@ -113,6 +114,15 @@ fn interrupted_and_resumed_run_equals_uninterrupted() {
     let sb = run(&s, &opts, &mut Quiet).unwrap();
     assert!(sb.finished);
     assert_eq!(sa.steps, sb.steps);
+    // the stage profile of a resumed run covers all its invocations, as its wall time does
+    let p = &sb.profile;
+    assert_eq!(p.engine.steps, sb.steps, "the profile covers every step");
+    let stages = p.engine.total_s() + p.sensors_s + p.output_s;
+    assert!(
+        stages <= sb.wall_time_s && stages >= 0.5 * sb.wall_time_s,
+        "stages {stages} s of {} s",
+        sb.wall_time_s
+    );
 
     let (fa, fb) = (outputs(&a), outputs(&b));
     let names: Vec<&String> = fa.iter().map(|(n, _)| n).collect();

@@ -133,6 +133,13 @@ pub struct RunProfile {
 }
 
 impl RunProfile {
+    /// Adds `other` (an earlier invocation of a resumed run).
+    pub fn add(&mut self, other: &RunProfile) {
+        self.engine.add(&other.engine);
+        self.sensors_s += other.sensors_s;
+        self.output_s += other.output_s;
+    }
+
     /// A table of the stages with their seconds and share of `wall_s`, one line each.
     pub fn table(&self, wall_s: f64) -> String {
         let mut rows: Vec<(&str, f64)> = self.engine.stages().to_vec();
