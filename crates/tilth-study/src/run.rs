@@ -1081,7 +1081,7 @@ fn run_loop(
             if world.steps() - last_checkpoint >= checkpoint_every {
                 let mut st = state.clone();
                 st.wall_before_s += started.elapsed().as_secs_f64();
-                st.profile_before = Some(whole_profile(&state, &profile, world));
+                st.profile_before = Some(whole_profile(state, &profile, world));
                 write_checkpoint(dir, s, &ctx.record, world, &st)?;
                 last_checkpoint = world.steps();
             }
