@@ -34,8 +34,10 @@ use crate::error::GpuError;
 const ST: usize = 24;
 /// f64 slots per particle in the constants buffer.
 const KN: usize = 8;
-/// f64 slots per pair.
-const PX: usize = 20;
+/// f64 slots per pair: its force and what its torques are made of.
+const PX: usize = 11;
+/// f64 slots per pair: its history ξ and R*^{1/3}.
+const PH: usize = 4;
 /// f64 slots per wall candidate.
 const WX: usize = 16;
 /// f64 slots per wall.
@@ -47,7 +49,7 @@ const G_REACH: usize = 89;
 const FLAG_REBUILD: u32 = 1;
 const FLAG_OVERLAP: u32 = 2;
 /// Storage buffers the step kernels bind.
-pub const STEP_STORAGE_BUFFERS: u32 = 12;
+pub const STEP_STORAGE_BUFFERS: u32 = 13;
 
 const STEP_WGSL: &str = concat!(
     include_str!("shaders/law.wgsl"),
@@ -78,6 +80,7 @@ struct Buffers {
     konst: Option<wgpu::Buffer>,
     pairs_u: Option<wgpu::Buffer>,
     pairs_x: Option<wgpu::Buffer>,
+    pairs_h: Option<wgpu::Buffer>,
     index_u: Option<wgpu::Buffer>,
     wcon_u: Option<wgpu::Buffer>,
     wcon_x: Option<wgpu::Buffer>,
@@ -177,6 +180,7 @@ impl GpuWorld {
             (9, false),
             (10, false),
             (11, false),
+            (13, false),
         ]
         .iter()
         .map(|&(b, r)| storage(b, r))
@@ -428,12 +432,28 @@ impl GpuWorld {
         let rw = wgpu::BufferUsages::STORAGE
             | wgpu::BufferUsages::COPY_DST
             | wgpu::BufferUsages::COPY_SRC;
-        let mut put = |slot: &mut Option<wgpu::Buffer>, label: &str, bytes: &[u8]| {
-            let size = (bytes.len() as u64).max(32);
+        let limit = dev
+            .limits()
+            .max_storage_buffer_binding_size
+            .min(dev.limits().max_buffer_size);
+        let mut put = |slot: &mut Option<wgpu::Buffer>,
+                       label: &str,
+                       bytes: &[u8]|
+         -> Result<(), GpuError> {
+            let size = (bytes.len() as u64).max(32).next_multiple_of(256);
+            if size > limit {
+                return Err(GpuError::Input(format!(
+                    "the step's {label} buffer needs {:.1} MB, beyond the {:.1} MB this device binds per buffer: run fewer particles on it",
+                    size as f64 / 1e6,
+                    limit as f64 / 1e6
+                )));
+            }
             if slot.as_ref().is_none_or(|b| b.size() < size) {
+                // room to grow by a quarter before the next reallocation
+                let capacity = (size + size / 4).next_multiple_of(256).min(limit);
                 *slot = Some(dev.create_buffer(&wgpu::BufferDescriptor {
                     label: Some(label),
-                    size: size.next_power_of_two(),
+                    size: capacity,
                     usage: rw,
                     mapped_at_creation: false,
                 }));
@@ -442,24 +462,30 @@ impl GpuWorld {
             if !bytes.is_empty() {
                 q.write_buffer(slot.as_ref().expect("just made"), 0, bytes);
             }
+            Ok(())
         };
         let b = &mut self.bufs;
-        put(&mut b.globals, "globals", bytemuck::cast_slice(&up.globals));
-        put(&mut b.state, "state", bytemuck::cast_slice(&up.state));
-        put(&mut b.konst, "konst", bytemuck::cast_slice(&up.konst));
+        put(&mut b.globals, "globals", bytemuck::cast_slice(&up.globals))?;
+        put(&mut b.state, "state", bytemuck::cast_slice(&up.state))?;
+        put(&mut b.konst, "konst", bytemuck::cast_slice(&up.konst))?;
         put(
             &mut b.pairs_u,
             "pairs u32",
             bytemuck::cast_slice(&up.pairs_u),
-        );
+        )?;
         put(
             &mut b.pairs_x,
             "pairs f64",
             bytemuck::cast_slice(&up.pairs_x),
-        );
-        put(&mut b.index_u, "index", bytemuck::cast_slice(&up.index_u));
-        put(&mut b.wcon_u, "walls u32", bytemuck::cast_slice(&up.wcon_u));
-        put(&mut b.wcon_x, "walls f64", bytemuck::cast_slice(&up.wcon_x));
+        )?;
+        put(
+            &mut b.pairs_h,
+            "pair histories",
+            bytemuck::cast_slice(&up.pairs_h),
+        )?;
+        put(&mut b.index_u, "index", bytemuck::cast_slice(&up.index_u))?;
+        put(&mut b.wcon_u, "walls u32", bytemuck::cast_slice(&up.wcon_u))?;
+        put(&mut b.wcon_x, "walls f64", bytemuck::cast_slice(&up.wcon_x))?;
         q.write_buffer(&self.params, 0, bytemuck::cast_slice(&up.params));
         if grown {
             let b = &self.bufs;
@@ -480,6 +506,7 @@ impl GpuWorld {
                     entry(10, buf(&b.wcon_x)),
                     entry(11, &self.flags),
                     entry(12, &self.params),
+                    entry(13, buf(&b.pairs_h)),
                 ],
             }));
         }
@@ -498,7 +525,7 @@ impl GpuWorld {
         let b = &self.bufs;
         let state = read_back::<f64>(&self.ctx, buf(&b.state), c.n * ST)?;
         let pairs_u = read_back::<u32>(&self.ctx, buf(&b.pairs_u), c.pairs * 4)?;
-        let pairs_x = read_back::<f64>(&self.ctx, buf(&b.pairs_x), c.pairs * PX)?;
+        let pairs_h = read_back::<f64>(&self.ctx, buf(&b.pairs_h), c.pairs * PH)?;
         let wcon_u = read_back::<u32>(&self.ctx, buf(&b.wcon_u), c.walls * 4)?;
         let wcon_x = read_back::<f64>(&self.ctx, buf(&b.wcon_x), c.walls * WX)?;
         let s = self.host.device_state_mut();
@@ -514,9 +541,9 @@ impl GpuWorld {
             s.elastic[i] = state[o + 21];
         }
         for k in 0..c.pairs {
-            let o = k * PX;
+            let o = k * PH;
             s.pair_history[k] = ContactHistory {
-                shear: [pairs_x[o + 16], pairs_x[o + 17], pairs_x[o + 18]],
+                shear: [pairs_h[o], pairs_h[o + 1], pairs_h[o + 2]],
                 bonded: pairs_u[k * 4 + 3] != 0,
             };
         }
@@ -556,6 +583,7 @@ struct Upload {
     konst: Vec<f64>,
     pairs_u: Vec<u32>,
     pairs_x: Vec<f64>,
+    pairs_h: Vec<f64>,
     index_u: Vec<u32>,
     wcon_u: Vec<u32>,
     wcon_x: Vec<f64>,
@@ -627,7 +655,8 @@ impl Upload {
         }
         // pairs in list order, with R*^{1/3} as the CPU's RadiusCache has it
         let mut pairs_u = Vec::with_capacity(npairs * 4);
-        let mut pairs_x = vec![0.0; npairs * PX];
+        let pairs_x = vec![0.0; npairs * PX];
+        let mut pairs_h = vec![0.0; npairs * PH];
         let mut jcount = vec![0u32; n + 1];
         for i in 0..n {
             for k in v.pair_offsets[i] as usize..v.pair_offsets[i + 1] as usize {
@@ -640,10 +669,10 @@ impl Upload {
                     v.pair_image[k] as u32 | (law << 8),
                     h.bonded as u32,
                 ]);
-                let x = &mut pairs_x[k * PX..(k + 1) * PX];
-                x[16..19].copy_from_slice(&h.shear);
+                let x = &mut pairs_h[k * PH..(k + 1) * PH];
+                x[..3].copy_from_slice(&h.shear);
                 let (ri, rj) = (p.radius[i], p.radius[j]);
-                x[19] = (ri * rj / (ri + rj)).cbrt();
+                x[3] = (ri * rj / (ri + rj)).cbrt();
                 jcount[j + 1] += 1;
             }
         }
@@ -698,6 +727,7 @@ impl Upload {
             konst,
             pairs_u,
             pairs_x,
+            pairs_h,
             index_u,
             wcon_u,
             wcon_x,

@@ -162,14 +162,14 @@ pub fn run(
     // the first step builds the lists and the first forces: part of the set-up
     world.step(dt)?;
     world.reset_profile();
-    time_engine(case, &mut world, dt, steps, threads)
+    time_engine(case.name(), &mut world, dt, steps, threads)
 }
 
-/// Times `steps` steps of `dt` (s) of `case`'s world on any backend: the engine is given after
+/// Times `steps` steps of `dt` (s) of the world of the case named `case` on any backend: the engine is given after
 /// its set-up (for the CPU, [`settle_world`] and one step; a device backend built from that
 /// world also uploads it within the timed steps, and its state is brought back after them).
 pub fn time_engine(
-    case: BenchCase,
+    case: &str,
     engine: &mut dyn crate::Engine,
     dt: f64,
     steps: u64,
@@ -182,7 +182,7 @@ pub fn time_engine(
     let world = engine.world()?;
     let n = world.particles().len();
     Ok(BenchResult {
-        case: case.name().to_string(),
+        case: case.to_string(),
         particles: n,
         steps,
         threads,

@@ -77,15 +77,7 @@ fn relax_at(
     obs: &mut dyn Observer,
 ) -> Result<Bed, RunError> {
     let t = s.time.relax_time;
-    let mut alone = s.clone();
-    alone.particles.clear();
-    // the exact engine: sleeping particles are validated for tillage runs, not for relaxing
-    alone.performance.sleep = None;
-    let mut world = build::world(&alone)?;
-    let material = build::material_index(s, &bed.material);
-    bed.add_to(&mut world, material)?;
-    stir(&mut world, s.time.relax_jitter, s.seed);
-    let ts = world.time_step(fraction)?;
+    let (world, ts) = relax_world(s, bed, fraction)?;
     let steps = (t / ts.dt).ceil() as u64;
     obs.message(&format!(
         "relaxing the bed under the run's contact law: {steps} steps of {:.3e} s ({:.3} × Rayleigh step) …",
@@ -110,6 +102,26 @@ fn relax_at(
     let mut out = bed.clone();
     out.positions = positions;
     Ok(out)
+}
+
+/// The world a relaxation steps: the scenario's bin and walls without its tools, the bed's
+/// particles stirred by `time.relax_jitter` from `seed`, and its step at `fraction` × the
+/// Rayleigh step (also the `paper-relax` bench case).
+pub fn relax_world(
+    s: &Scenario,
+    bed: &Bed,
+    fraction: f64,
+) -> Result<(tilth_dem::World, tilth_dem::TimeStep), RunError> {
+    let mut alone = s.clone();
+    alone.particles.clear();
+    // the exact engine: sleeping particles are validated for tillage runs, not for relaxing
+    alone.performance.sleep = None;
+    let mut world = build::world(&alone)?;
+    let material = build::material_index(s, &bed.material);
+    bed.add_to(&mut world, material)?;
+    stir(&mut world, s.time.relax_jitter, s.seed);
+    let ts = world.time_step(fraction)?;
+    Ok((world, ts))
 }
 
 /// Give every particle a velocity of magnitude `speed` (m/s) in a direction drawn uniformly on

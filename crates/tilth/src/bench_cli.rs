@@ -8,8 +8,10 @@ use tilth_dem::bench::{self, BenchCase, BenchResult};
 
 #[derive(clap::Args)]
 pub struct BenchArgs {
-    /// Which case: settle-hertz, settle-jkr, settle-jkr-edem, tiller, paper-cut or all
-    /// (all = every case but paper-cut, whose bed alone takes long to make the first time).
+    /// Which case: settle-hertz, settle-jkr, settle-jkr-edem, tiller, paper-cut, paper-relax or
+    /// all (all = every case but paper-cut and paper-relax, whose bed alone takes long to make
+    /// the first time). paper-relax: the paper's bed (≈ 2.9 × 10⁵ particles) relaxing under the
+    /// run's law before tillage, without tools, so that it runs on either backend.
     #[arg(long, default_value = "all")]
     case: String,
     /// The bed file of `paper-cut`, made there when missing. Default: `$TILTH_CACHE`, else
@@ -47,9 +49,10 @@ pub fn run(args: BenchArgs) -> anyhow::Result<()> {
             )))
         }
     };
+    let paper_relax = args.case == "paper-relax";
     if gpu && matches!(args.case.as_str(), "tiller" | "paper-cut") {
         return Err(crate::error::input(format!(
-            "--case = {} cannot run with --backend gpu: the GPU backend runs spheres and walls, not yet tools (issue 15, milestone 3); its cases are settle-hertz, settle-jkr, settle-jkr-edem (all = these three)",
+            "--case = {} cannot run with --backend gpu: the GPU backend runs spheres and walls, not yet tools (issue 15, milestone 3); its cases are settle-hertz, settle-jkr, settle-jkr-edem (all = these three) and paper-relax",
             args.case
         )));
     }
@@ -57,14 +60,14 @@ pub fn run(args: BenchArgs) -> anyhow::Result<()> {
     let paper_cut = args.case == "paper-cut";
     let cases: Vec<BenchCase> = if args.case == "all" {
         BenchCase::ALL.to_vec()
-    } else if tiller || paper_cut {
+    } else if tiller || paper_cut || paper_relax {
         Vec::new()
     } else {
         match BenchCase::from_name(&args.case) {
             Some(c) => vec![c],
             None => {
                 return Err(crate::error::input(format!(
-                    "--case = {} is not a bench case; allowed: settle-hertz, settle-jkr, settle-jkr-edem, tiller, paper-cut, all",
+                    "--case = {} is not a bench case; allowed: settle-hertz, settle-jkr, settle-jkr-edem, tiller, paper-cut, paper-relax, all",
                     args.case
                 )))
             }
@@ -115,13 +118,17 @@ pub fn run(args: BenchArgs) -> anyhow::Result<()> {
         }
         results.push(r);
     }
-    let scenario_cases = [(tiller, "tiller"), (paper_cut, "paper-cut")];
+    let scenario_cases = [
+        (tiller, "tiller"),
+        (paper_cut, "paper-cut"),
+        (paper_relax, "paper-relax"),
+    ];
     for (_, name) in scenario_cases.iter().filter(|c| c.0) {
-        let r = if *name == "tiller" {
-            tiller_case(args.threads, args.steps)?
-        } else {
-            let bed = args.paper_bed.clone().unwrap_or_else(paper_bed_path);
-            paper_cut_case(args.threads, args.steps, &bed)?
+        let bed = || args.paper_bed.clone().unwrap_or_else(paper_bed_path);
+        let r = match *name {
+            "tiller" => tiller_case(args.threads, args.steps)?,
+            "paper-cut" => paper_cut_case(args.threads, args.steps, &bed())?,
+            _ => paper_relax_case(args.threads, args.steps, &bed(), gpu)?,
         };
         if !json {
             println!(
@@ -152,7 +159,7 @@ fn gpu_case(
     let ctx = tilth_dem_gpu::GpuContext::new()?;
     eprintln!("{}: GPU adapter {}", case.name(), ctx.adapter());
     let mut engine = tilth_dem_gpu::GpuWorld::new(ctx, world)?;
-    bench::time_engine(case, &mut engine, dt, steps, 1)
+    bench::time_engine(case.name(), &mut engine, dt, steps, 1)
 }
 
 /// The stage table of one case, indented under its row.
@@ -191,23 +198,64 @@ fn paper_cut_case(
 ) -> anyhow::Result<BenchResult> {
     let mut s = crate::run_cli::load_scenario("paper")?;
     s.threads = threads;
+    ensure_paper_bed(&s, bed)?;
+    if let Some(b) = s.bed.as_mut() {
+        b.file = Some(bed.display().to_string());
+    }
+    scenario_case("paper-cut", s, threads, steps)
+}
+
+/// Makes the paper's bed into `bed` once (long), unless it is there.
+fn ensure_paper_bed(s: &tilth_study::Scenario, bed: &std::path::Path) -> anyhow::Result<()> {
     if !bed.exists() {
         eprintln!(
-            "paper-cut: making the paper-scale bed once into {} (long; later runs reuse it)",
+            "paper bench: making the paper-scale bed once into {} (long; later runs reuse it)",
             bed.display()
         );
         if let Some(dir) = bed.parent() {
             std::fs::create_dir_all(dir)?;
         }
-        let made = tilth_study::bed::make(&s, tilth_study::bed::SettleFriction::Auto)
-            .map_err(|e| anyhow::anyhow!("paper-cut bed: {e}"))?;
+        let made = tilth_study::bed::make(s, tilth_study::bed::SettleFriction::Auto)
+            .map_err(|e| anyhow::anyhow!("paper bed: {e}"))?;
         made.save(bed)
-            .map_err(|e| anyhow::anyhow!("paper-cut bed: {e}"))?;
+            .map_err(|e| anyhow::anyhow!("paper bed: {e}"))?;
     }
-    if let Some(b) = s.bed.as_mut() {
-        b.file = Some(bed.display().to_string());
+    Ok(())
+}
+
+/// The `paper-relax` case: `scenarios/paper.toml`'s bed (the file `bed`, made there first when
+/// missing) relaxing under the run's contact law as a run does before tillage — the bin and
+/// its walls, no tools, at min(run step, 5 % Δt_R) — for `steps` steps on the CPU (`threads`)
+/// or the GPU backend. One step before the timed ones is set-up (lists, first forces).
+fn paper_relax_case(
+    threads: usize,
+    steps: u64,
+    bed: &std::path::Path,
+    gpu: bool,
+) -> anyhow::Result<BenchResult> {
+    let mut s = crate::run_cli::load_scenario("paper")?;
+    s.threads = if gpu { 1 } else { threads };
+    ensure_paper_bed(&s, bed)?;
+    let b = tilth_study::bed::Bed::load(bed).map_err(|e| anyhow::anyhow!("paper bed: {e}"))?;
+    let fraction = s
+        .time
+        .step_fraction
+        .min(tilth_study::relax::RELAX_STEP_FRACTION);
+    let (mut world, ts) = tilth_study::relax::relax_world(&s, &b, fraction)
+        .map_err(|e| anyhow::anyhow!("paper-relax: {e}"))?;
+    world
+        .step(ts.dt)
+        .map_err(|e| anyhow::anyhow!("paper-relax: {e}"))?;
+    world.reset_profile();
+    let fail = |e: Box<dyn std::error::Error + Send + Sync>| anyhow::anyhow!("paper-relax: {e}");
+    if gpu {
+        let ctx = tilth_dem_gpu::GpuContext::new()?;
+        eprintln!("paper-relax: GPU adapter {}", ctx.adapter());
+        let mut engine = tilth_dem_gpu::GpuWorld::new(ctx, world)?;
+        bench::time_engine("paper-relax", &mut engine, ts.dt, steps, 1).map_err(fail)
+    } else {
+        bench::time_engine("paper-relax", &mut world, ts.dt, steps, threads).map_err(fail)
     }
-    scenario_case("paper-cut", s, threads, steps)
 }
 
 /// Where `paper-cut` keeps its bed: `$TILTH_CACHE`, else `$XDG_CACHE_HOME/tilth`, else

@@ -56,11 +56,16 @@ struct LawOut {
     shear: vec3<f64>,
     bonded: bool,
     slip: bool,
+    // n × Fₜ (τᵢ = (−armᵢ) n × Fₜ, τⱼ = (−armⱼ) n × Fₜ) and the CDT coefficients kᵢ, kⱼ
+    // (rollingᵢ = ωᵢ kᵢ, rollingⱼ = ωⱼ kⱼ): what the step kernels store per pair
+    n_x_ft: vec3<f64>,
+    roll_k_i: f64,
+    roll_k_j: f64,
 }
 
 fn law_none() -> LawOut {
     let z = vec3<f64>(0.0lf, 0.0lf, 0.0lf);
-    return LawOut(false, z, z, z, z, z, 0.0lf, 0.0lf, z, false, false);
+    return LawOut(false, z, z, z, z, z, 0.0lf, 0.0lf, z, false, false, z, 0.0lf, 0.0lf);
 }
 
 fn dot3(a: vec3<f64>, b: vec3<f64>) -> f64 {
@@ -147,19 +152,20 @@ fn rotate_into_plane(xi: vec3<f64>, n: vec3<f64>) -> vec3<f64> {
     return vec3<f64>(0.0lf, 0.0lf, 0.0lf);
 }
 
-// CDT rolling torque −m ω̂, m clamped to Iω/dt (rolling.rs `cdt_torque`); geometry has I = ∞.
-fn cdt_torque(magnitude: f64, omega: vec3<f64>, inertia: f64, dt: f64, infinite: bool) -> vec3<f64> {
+// CDT rolling torque −m ω̂ = k ω with k = −m/|ω|, m clamped to Iω/dt (rolling.rs
+// `cdt_torque`); geometry has I = ∞. Returns k (0 where there is no torque), so that a
+// kernel may store one number and rebuild the torque as ω k, bit for bit.
+fn cdt_coefficient(magnitude: f64, omega: vec3<f64>, inertia: f64, dt: f64, infinite: bool) -> f64 {
     let w = sqrt(dot3(omega, omega));
     if !(w > 0.0lf) || !(magnitude > 0.0lf) {
-        return vec3<f64>(0.0lf, 0.0lf, 0.0lf);
+        return 0.0lf;
     }
     var m = magnitude;
     if !infinite {
         m = min(magnitude, inertia * w / dt);
     }
-    return omega * (-m / w);
+    return -m / w;
 }
-
 
 // PairLaw::compute_cached for one contact of material pair `pair` (an index into pair_f/pair_u).
 fn pair_law(pair: u32, c: LawIn) -> LawOut {
@@ -290,16 +296,24 @@ fn pair_law(pair: u32, c: LawIn) -> LawOut {
     let n_x_ft = cross3(n, f_t);
     var rolling_i = vec3<f64>(0.0lf, 0.0lf, 0.0lf);
     var rolling_j = vec3<f64>(0.0lf, 0.0lf, 0.0lf);
+    var k_i = 0.0lf;
+    var k_j = 0.0lf;
     if mu_r > 0.0lf {
         // CDT: τ = −μr F_rep Rᵢ ω̂ᵢ (SPEC §3)
         let m = mu_r * f_rep;
-        rolling_i = cdt_torque(m * arm_i, omega_i, inertia_i, dt, false);
-        rolling_j = cdt_torque(m * arm_j, omega_j, inertia_j, dt, geometry);
+        k_i = cdt_coefficient(m * arm_i, omega_i, inertia_i, dt, false);
+        k_j = cdt_coefficient(m * arm_j, omega_j, inertia_j, dt, geometry);
+        if k_i != 0.0lf {
+            rolling_i = omega_i * k_i;
+        }
+        if k_j != 0.0lf {
+            rolling_j = omega_j * k_j;
+        }
     }
     let u_coh = -0.5lf * f_coh * max(d, 0.0lf);
 
     let force = f_n * n + f_t;
     let torque_i = (-arm_i) * n_x_ft;
     let torque_j = (-arm_j) * n_x_ft;
-    return LawOut(true, force, torque_i, torque_j, rolling_i, rolling_j, f_n, u_el + u_coh + u_t, xi, bonded, slip);
+    return LawOut(true, force, torque_i, torque_j, rolling_i, rolling_j, f_n, u_el + u_coh + u_t, xi, bonded, slip, n_x_ft, k_i, k_j);
 }

@@ -14,7 +14,9 @@
 //   state[n × ST]:   pos 0, vel 3, ω 6, v_pred 9, F 12, τ 15, x_build 18, elastic 21
 //   konst[n × KN]:   R 0, m 1, 1/m 2, I 3, 1/I 4, R^{1/3} 5, material 6
 //   pairs_u[np × 4]: i, j, image | law << 8, bonded
-//   pairs_x[np × PX]: F 0, τᵢ 3, τⱼ 6, rollᵢ 9, rollⱼ 12, elastic 15, ξ 16, R*^{1/3} 19
+//   pairs_x[np × PX]: F 0, n × Fₜ 3, armᵢ 6, armⱼ 7, kᵢ 8, kⱼ 9, elastic 10 (τᵢ = (−armᵢ) n × Fₜ,
+//                    τⱼ = (−armⱼ) n × Fₜ, rollᵢ = ωᵢ kᵢ, rollⱼ = ωⱼ kⱼ: the law's own values, rebuilt)
+//   pairs_h[np × 4]: ξ 0, R*^{1/3} 3
 //   wcon_u[nw × 4]:  particle, wall, bonded, interacts
 //   wcon_x[nw × WX]: F 0, τ 3, roll 6, elastic 9, contact point 10, ξ 13
 //   index_u:         row offsets (n + 1) | j-role offsets (n + 1) | wall offsets (n + 1) | j-role pairs
@@ -28,7 +30,7 @@ override WORKGROUP: u32 = 64u;
 
 const ST: u32 = 24u;
 const KN: u32 = 8u;
-const PX: u32 = 20u;
+const PX: u32 = 11u;
 const WX: u32 = 16u;
 const WALL_F: u32 = 16u;
 const G_GRAVITY: u32 = 0u;
@@ -67,6 +69,7 @@ struct StepParams {
 @group(0) @binding(10) var<storage, read_write> wcon_x: array<f64>;
 @group(0) @binding(11) var<storage, read_write> flags: array<atomic<u32>>;
 @group(0) @binding(12) var<uniform> params: StepParams;
+@group(0) @binding(13) var<storage, read_write> pairs_h: array<f64>;
 
 fn thread_index(gid: vec3<u32>, nwg: vec3<u32>) -> u32 {
     return gid.y * (nwg.x * WORKGROUP) + gid.x;
@@ -94,6 +97,16 @@ fn set_px3(base: u32, v: vec3<f64>) {
     pairs_x[base] = v.x;
     pairs_x[base + 1u] = v.y;
     pairs_x[base + 2u] = v.z;
+}
+
+fn ph3(base: u32) -> vec3<f64> {
+    return vec3<f64>(pairs_h[base], pairs_h[base + 1u], pairs_h[base + 2u]);
+}
+
+fn set_ph3(base: u32, v: vec3<f64>) {
+    pairs_h[base] = v.x;
+    pairs_h[base + 1u] = v.y;
+    pairs_h[base + 2u] = v.z;
 }
 
 fn wx3(base: u32) -> vec3<f64> {
@@ -137,13 +150,14 @@ fn kick_drift(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgr
 }
 
 fn clear_pair(o: u32) {
-    for (var s = 0u; s < 16u; s = s + 1u) {
+    for (var s = 0u; s < PX; s = s + 1u) {
         pairs_x[o + s] = 0.0lf;
     }
 }
 
-// One listed pair i < j (forces.rs `Kernel::pair_cached`): the pair's force on i, both
-// torques, both rolling torques and the energy go to pairs_x; the history is updated in place.
+// One listed pair i < j (forces.rs `Kernel::pair_cached`): the pair's force on i, what both
+// torques and both rolling torques are made of, and the energy go to pairs_x; the history
+// (pairs_h, pairs_u's bonded flag) is updated in place.
 @compute @workgroup_size(WORKGROUP)
 fn pair_forces(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>) {
     let k = thread_index(gid, nwg);
@@ -156,6 +170,7 @@ fn pair_forces(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workg
     let code = pairs_u[u + 2u] & 255u;
     let law = pairs_u[u + 2u] >> 8u;
     let o = k * PX;
+    let oh = k * 4u;
     let si = i * ST;
     let sj = j * ST;
     let ki = i * KN;
@@ -169,7 +184,7 @@ fn pair_forces(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workg
     if dist2 >= reach * reach {
         // out of range: no force, and the history is the default
         clear_pair(o);
-        set_px3(o + 16u, vec3<f64>(0.0lf, 0.0lf, 0.0lf));
+        set_ph3(oh, vec3<f64>(0.0lf, 0.0lf, 0.0lf));
         pairs_u[u + 3u] = 0u;
         return;
     }
@@ -204,25 +219,26 @@ fn pair_forces(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workg
         konst[ki + 3u],
         konst[kj + 3u],
         globals[G_DT],
-        pairs_x[o + 19u],
-        px3(o + 16u),
+        pairs_h[oh + 3u],
+        ph3(oh),
         pairs_u[u + 3u] != 0u,
         false,
     );
     let r = pair_law(law, c);
     if !r.interacts {
         clear_pair(o);
-        set_px3(o + 16u, vec3<f64>(0.0lf, 0.0lf, 0.0lf));
+        set_ph3(oh, vec3<f64>(0.0lf, 0.0lf, 0.0lf));
         pairs_u[u + 3u] = 0u;
         return;
     }
     set_px3(o, r.force);
-    set_px3(o + 3u, r.torque_i);
-    set_px3(o + 6u, r.torque_j);
-    set_px3(o + 9u, r.rolling_i);
-    set_px3(o + 12u, r.rolling_j);
-    pairs_x[o + 15u] = r.energy;
-    set_px3(o + 16u, r.shear);
+    set_px3(o + 3u, r.n_x_ft);
+    pairs_x[o + 6u] = arm_i;
+    pairs_x[o + 7u] = arm_j;
+    pairs_x[o + 8u] = r.roll_k_i;
+    pairs_x[o + 9u] = r.roll_k_j;
+    pairs_x[o + 10u] = r.energy;
+    set_ph3(oh, r.shear);
     pairs_u[u + 3u] = select(0u, 1u, r.bonded);
 }
 
@@ -302,14 +318,20 @@ fn gather_kick(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workg
         return;
     }
     let z = vec3<f64>(0.0lf, 0.0lf, 0.0lf);
+    let s = i * ST;
+    // this particle's ω, as the law saw it: its rolling torques are ω k
+    let w = st3(s + 6u);
     var f = z;
     var t = z;
     var rl = z;
     for (var e = index_u[params.jrole_base + i]; e < index_u[params.jrole_base + i + 1u]; e = e + 1u) {
         let o = index_u[params.incid_base + e] * PX;
         f = f - px3(o);
-        t = t + px3(o + 6u);
-        rl = rl + px3(o + 12u);
+        t = t + (-pairs_x[o + 7u]) * px3(o + 3u);
+        let kj = pairs_x[o + 9u];
+        if kj != 0.0lf {
+            rl = rl + w * kj;
+        }
     }
     var fi = z;
     var ti = z;
@@ -318,9 +340,12 @@ fn gather_kick(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workg
     for (var k = index_u[i]; k < index_u[i + 1u]; k = k + 1u) {
         let o = k * PX;
         fi = fi + px3(o);
-        ti = ti + px3(o + 3u);
-        ri = ri + px3(o + 9u);
-        ei = ei + pairs_x[o + 15u];
+        ti = ti + (-pairs_x[o + 6u]) * px3(o + 3u);
+        let ki = pairs_x[o + 8u];
+        if ki != 0.0lf {
+            ri = ri + w * ki;
+        }
+        ei = ei + pairs_x[o + 10u];
     }
     f = f + fi;
     t = t + ti;
@@ -334,10 +359,8 @@ fn gather_kick(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workg
             ei = ei + wcon_x[o + 9u];
         }
     }
-    let s = i * ST;
     let k = i * KN;
     let dt = globals[G_DT];
-    let w = st3(s + 6u);
     let r2 = dot3(rl, rl);
     if r2 > 0.0lf {
         let limit = konst[k + 3u] * sqrt(dot3(w, w)) / dt;
