@@ -6,8 +6,11 @@
 #    run-to-run bits, resume across backends) on the device;
 # 3. `tilth bench` on the settle cases (20,000 spheres), GPU and CPU (1 and all threads) in the
 #    same call, JSON into $OUT (or bench-gpu/) and a table on stdout.
-# The paper-scale cut needs tools on the device (milestone 3) and is not timed here yet.
-# Usage: bench/gpu.sh [STEPS]   (from the repository root; needs cargo and a Vulkan driver)
+# 4. with PAPER_BED=FILE (the paper's bed, e.g. ~/.cache/tilth/paper-bed.json, 19 MB; making
+#    it takes long), `tilth bench --case paper-relax`: the paper's 284,195-particle bed relaxing
+#    before tillage, GPU and CPU. The paper-scale cut needs tools on the device (milestone 3).
+# Usage: [PAPER_BED=FILE] bench/gpu.sh [STEPS]   (from the repository root; needs cargo and a
+# Vulkan driver)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 export WGPU_BACKEND="${WGPU_BACKEND:-vulkan}"
@@ -33,11 +36,18 @@ T=target/release/tilth
 "$T" bench --backend gpu --case all --steps "$STEPS" --format json > "$OUTDIR/bench-gpu.json"
 "$T" bench --case all --steps "$STEPS" --threads 1 --format json > "$OUTDIR/bench-cpu-1.json"
 "$T" bench --case all --steps "$STEPS" --threads "$(nproc)" --format json > "$OUTDIR/bench-cpu-n.json"
-python3 - "$OUTDIR" <<'PY'
+FILES="bench-gpu.json bench-cpu-1.json bench-cpu-n.json"
+if [ -n "${PAPER_BED:-}" ] && [ -f "$PAPER_BED" ]; then
+  echo "== tilth bench, paper-relax, 200 steps: GPU, then CPU on $(nproc) threads"
+  "$T" bench --backend gpu --case paper-relax --paper-bed "$PAPER_BED" --steps 200 --format json > "$OUTDIR/paper-gpu.json"
+  "$T" bench --case paper-relax --paper-bed "$PAPER_BED" --steps 200 --threads "$(nproc)" --format json > "$OUTDIR/paper-cpu-n.json"
+  FILES="$FILES paper-gpu.json paper-cpu-n.json"
+fi
+python3 - "$OUTDIR" $FILES <<'PY'
 import json, sys, os
 d = sys.argv[1]
 rows = {}
-for f in ("bench-gpu.json", "bench-cpu-1.json", "bench-cpu-n.json"):
+for f in sys.argv[2:]:
     for r in json.load(open(os.path.join(d, f))):
         rows.setdefault(r["case"], []).append(r)
 print(f'{"case":<16} {"backend":>8} {"threads":>7} {"particle-steps/s":>18}')
