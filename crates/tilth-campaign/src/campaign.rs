@@ -1541,6 +1541,7 @@ impl Campaign {
                 }
             }
         }
+        let tracking = self.tracking(&screening.runs);
         CampaignResult {
             campaign: self.cfg.name.clone(),
             response: self.cfg.response.clone(),
@@ -1556,7 +1557,28 @@ impl Campaign {
             noise,
             target_detail: Some(target),
             not_at_rest,
+            tracking,
         }
+    }
+
+    /// The `[tracking]` analysis over the screening runs: the reference read from each run's
+    /// summary as the response is; None without `[tracking]` or when a run lacks it.
+    fn tracking(&self, runs: &[RunResult]) -> Option<crate::tracking::TrackingResult> {
+        let spec = self.cfg.tracking.as_ref()?;
+        let rows: Option<Vec<crate::tracking::TrackingRun>> = runs
+            .iter()
+            .map(|r| {
+                let path = self.run_dir(&r.name).join(crate::rundir::SUMMARY);
+                let text = std::fs::read_to_string(path).ok()?;
+                let q = crate::rundir::response_from_summary(&text, &spec.reference).ok()?;
+                Some((r.name.clone(), r.coded.clone(), r.response, q))
+            })
+            .collect();
+        Some(crate::tracking::analyse(
+            &spec.reference,
+            &self.cfg.response,
+            &rows?,
+        ))
     }
 
     /// The run `index` (1-based) of stage `stage`, when that stage is known now (its earlier

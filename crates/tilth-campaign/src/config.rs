@@ -95,6 +95,10 @@ pub struct CampaignConfig {
     /// Replicated verification runs ([`crate::noise::VerificationSpec`]).
     #[serde(default)]
     pub verification: VerificationSpec,
+    /// The quantity the response stands for, whose correlation with it over the screening runs
+    /// the report gives ([`crate::tracking`]); none when absent.
+    #[serde(default)]
+    pub tracking: Option<crate::tracking::TrackingSpec>,
 }
 
 /// The soil bed shared by the campaign's runs: made once, before the first stage, into
@@ -472,6 +476,15 @@ impl CampaignConfig {
                 "",
                 "a key of summary.json, e.g. adhered_mass_kg",
             ));
+        }
+        if let Some(t) = &self.tracking {
+            if t.reference.is_empty() || t.reference == self.response {
+                return Err(bad(
+                    "tracking.reference",
+                    &t.reference,
+                    "a key of summary.json other than the response, e.g. adhered_mass_kg",
+                ));
+            }
         }
         if !(1..=20).contains(&self.candidates) {
             return Err(bad("candidates", self.candidates, "1 to 20"));

@@ -270,7 +270,8 @@ pub fn simulate_with(dir: &Path, resume: bool) -> Result<(), String> {
         "particle_steps_per_s": 1.0e8,
         "finished": true,
         "stopped_by": null,
-        "responses": { "adhered_mass_kg": y },
+        // a second response that follows the first exactly (the `[tracking]` tests)
+        "responses": { "adhered_mass_kg": y, "contact_mass_kg": 0.25 * y },
         "response": response,
     });
     for i in first..ROWS {

@@ -18,6 +18,8 @@
 //!   and replicates) and replicated verification; [`target`]: the target with its uncertainty
 //!   (a value, a measured mean and SD, replicate measurements, a twin experiment); [`rest`]:
 //!   whether a run's response was read at rest;
+//! - [`tracking`]: whether the calibrated response follows the quantity it stands for
+//!   (`[tracking] reference`), over the screening design points;
 //! - [`fake_sim`]: a test double of the simulator (Eq. (6) plus seeded noise).
 //!
 //! Choices where the spec is silent: replicated runs get distinct scenario seeds
@@ -46,6 +48,7 @@ pub mod result;
 pub mod rundir;
 pub mod stats;
 pub mod target;
+pub mod tracking;
 
 pub use campaign::{AdvanceOptions, Campaign, FailedRun, Outcome, RunSpec, StagePlan, StateRecord};
 pub use config::CampaignConfig;

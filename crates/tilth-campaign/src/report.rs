@@ -382,6 +382,30 @@ fn noise_blocks(r: &CampaignResult, b: &mut Vec<Block>) {
     ));
 }
 
+/// The `[tracking]` analysis: the correlation of the response with its reference over the
+/// screening design points, and the points.
+fn tracking_blocks(r: &CampaignResult, b: &mut Vec<Block>) {
+    let Some(t) = &r.tracking else {
+        return;
+    };
+    b.push(Block::Heading(
+        3,
+        format!("Does `{}` track `{}`?", r.response, t.reference),
+    ));
+    b.push(Block::Para(t.statement.clone()));
+    b.push(Block::Table(
+        vec![
+            "Design point (runs)".into(),
+            format!("{} (mean)", r.response),
+            format!("{} (mean)", t.reference),
+        ],
+        t.points
+            .iter()
+            .map(|p| vec![p.runs.join(", "), num(p.response), num(p.reference)])
+            .collect(),
+    ));
+}
+
 /// The blocks of the report; draws the charts into `report/` under the campaign directory.
 pub fn build(c: &Campaign, r: &CampaignResult) -> Result<Vec<Block>> {
     let dir = c.dir.join("report");
@@ -464,6 +488,7 @@ pub fn build(c: &Campaign, r: &CampaignResult) -> Result<Vec<Block>> {
     }
     let names: Vec<String> = r.factors.iter().map(|f| f.name.clone()).collect();
     b.push(run_table(&names, &resp, &s.runs));
+    tracking_blocks(r, &mut b);
     b.push(Block::Table(
         [
             "Factor",

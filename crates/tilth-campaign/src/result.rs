@@ -435,6 +435,9 @@ pub struct CampaignResult {
     /// Runs whose response was not read at rest (their summary says `at_rest: false`).
     #[serde(default)]
     pub not_at_rest: Vec<String>,
+    /// How the response follows `[tracking] reference` over the screening runs.
+    #[serde(default)]
+    pub tracking: Option<crate::tracking::TrackingResult>,
 }
 
 fn one() -> usize {

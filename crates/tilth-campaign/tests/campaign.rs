@@ -471,3 +471,55 @@ fn the_local_executor_accepts_a_relative_campaign_directory() {
     let st = c.run_one("screening", 1, &mut ex, false).unwrap();
     assert!(matches!(st, RunState::Done(_)), "{st:?}");
 }
+
+/// `[tracking]`: a campaign that calibrates the fake's `contact_mass_kg` (= adhered / 4, so it
+/// follows `adhered_mass_kg` exactly) reports the correlation over the 12 screening design
+/// points as r = 1 with its interval, in result.json and in the report.
+#[test]
+fn a_tracking_reference_is_correlated_over_the_screening_points() {
+    let d = tmp("tracking");
+    std::fs::copy(
+        concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/base.toml"),
+        d.join("base.toml"),
+    )
+    .unwrap();
+    let text = campaign_toml(&format!(
+        "{}\n[tracking]\nreference = \"adhered_mass_kg\"\n",
+        local_executor()
+    ))
+    .replace(
+        "response = \"adhered_mass_kg\"",
+        "response = \"contact_mass_kg\"",
+    )
+    .replace("target = 3.23205", "target = 0.8080125");
+    std::fs::write(d.join("campaign.toml"), text).unwrap();
+    let c = Campaign::create(&d.join("campaign.toml"), &d.join("c")).unwrap();
+    let mut ex = local(&c);
+    let r = finished(
+        c.advance(Some(&mut ex), &AdvanceOptions::default())
+            .unwrap(),
+    );
+    let t = r.tracking.as_ref().expect("a tracking analysis");
+    assert_eq!(t.reference, "adhered_mass_kg");
+    assert_eq!(t.points.len(), 12);
+    assert_eq!(t.runs, r.screening.runs.len());
+    for p in &t.points {
+        assert!((p.response - 0.25 * p.reference).abs() < 1e-12 * p.reference);
+    }
+    assert!(t.pearson > 1.0 - 1e-12 && t.spearman > 1.0 - 1e-12, "{t:?}");
+    assert!(t.pearson_low > 0.99, "{t:?}");
+    assert_eq!(read_result(&c).tracking.as_ref(), Some(t));
+    let md = std::fs::read_to_string(c.dir.join("report.md")).unwrap();
+    assert!(
+        md.contains("Does `contact_mass_kg` track `adhered_mass_kg`?") && md.contains("follows"),
+        "{md}"
+    );
+    // and a reference equal to the response is refused, naming the field
+    let bad = campaign_toml("[tracking]\nreference = \"adhered_mass_kg\"\n");
+    std::fs::write(d.join("bad.toml"), bad).unwrap();
+    let e = Campaign::create(&d.join("bad.toml"), &d.join("bad"))
+        .err()
+        .expect("refused")
+        .to_string();
+    assert!(e.contains("tracking.reference"), "{e}");
+}

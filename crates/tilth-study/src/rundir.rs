@@ -401,12 +401,17 @@ pub fn hash_inputs(s: &Scenario) -> Result<Vec<InputFile>, String> {
     Ok(out)
 }
 
-/// The canonical TOML of a scenario: what it computes (`threads` and `description` left out).
+/// The canonical TOML of a scenario: what it computes (`threads`, `description` and
+/// `performance.backend` left out: a run checkpointed on one backend or thread count resumes
+/// on another).
 pub fn canonical(s: &Scenario) -> Result<String, String> {
     let mut v = toml::Value::try_from(s).map_err(|e| e.to_string())?;
     if let Some(t) = v.as_table_mut() {
         t.remove("threads");
         t.remove("description");
+        if let Some(p) = t.get_mut("performance").and_then(toml::Value::as_table_mut) {
+            p.remove("backend");
+        }
     }
     toml::to_string(&v).map_err(|e| e.to_string())
 }
@@ -520,6 +525,24 @@ pub fn host() -> (String, usize) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The engine backend is not part of what a run computes: a run checkpointed on the CPU
+    /// resumes with `backend = "gpu"` and back, and a scenario that does not name a backend has
+    /// the canonical form (and hash) it had before the field existed (`[performance]` empty).
+    #[test]
+    fn the_backend_is_not_part_of_a_runs_identity() {
+        let text = crate::shipped::shipped("drop").unwrap();
+        let cpu = Scenario::from_toml_str(text, "x").unwrap();
+        let mut gpu = cpu.clone();
+        gpu.performance.backend = crate::scenario::Backend::Gpu;
+        let (a, b) = (canonical(&cpu).unwrap(), canonical(&gpu).unwrap());
+        assert_eq!(a, b);
+        assert!(!a.contains("backend"), "{a}");
+        assert!(a.contains("[performance]\n"), "{a}");
+        // and the scenario a CPU run writes out does not name it either
+        assert!(!toml::to_string(&cpu).unwrap().contains("backend"));
+        assert!(toml::to_string(&gpu).unwrap().contains("backend = \"gpu\""));
+    }
 
     #[test]
     fn temporaries_and_run_outputs_are_recognised() {

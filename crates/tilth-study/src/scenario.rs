@@ -603,7 +603,7 @@ pub struct PerformanceSpec {
     /// Engine backend: "cpu" (default) or "gpu" (`tilth_dem_gpu::GpuWorld`, issue 15). The GPU
     /// backend runs spheres and walls: the bed's settling phases; a phase with tools (the lid
     /// that presses a bed, the tillage run) stays on the CPU and says so.
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "Backend::is_cpu")]
     pub backend: Backend,
 }
 
@@ -619,6 +619,11 @@ pub enum Backend {
 }
 
 impl Backend {
+    /// The default backend (a scenario file that says nothing means it).
+    pub fn is_cpu(&self) -> bool {
+        *self == Backend::Cpu
+    }
+
     /// The name as a scenario spells it.
     pub fn name(self) -> &'static str {
         match self {
