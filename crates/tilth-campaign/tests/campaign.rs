@@ -517,9 +517,9 @@ fn a_tracking_reference_is_correlated_over_the_screening_points() {
     // and a reference equal to the response is refused, naming the field
     let bad = campaign_toml("[tracking]\nreference = \"adhered_mass_kg\"\n");
     std::fs::write(d.join("bad.toml"), bad).unwrap();
-    let e = Campaign::create(&d.join("bad.toml"), &d.join("bad"))
-        .err()
-        .expect("refused")
-        .to_string();
+    let e = match Campaign::create(&d.join("bad.toml"), &d.join("bad")) {
+        Ok(_) => panic!("a tracking reference equal to the response must be refused"),
+        Err(e) => e.to_string(),
+    };
     assert!(e.contains("tracking.reference"), "{e}");
 }
