@@ -19,8 +19,9 @@
 //! run to run and for any workgroup scheduling. Against the CPU engine the state differs by
 //! the summation order of each particle's forces (≈ 1e-16 relative per step).
 //!
-//! Not on the device yet: moving bodies (milestone 3), sleeping particles, the energy-growth
-//! check (the CPU's `energy_check_interval`), and the neighbour build itself (milestone 2).
+//! The energy-growth check (`energy_check_interval`) runs on the mirror: the particles are
+//! written back when it is due. Not on the device yet: moving bodies (milestone 3), sleeping
+//! particles, and the neighbour build itself (milestone 2).
 
 use glam::DVec3;
 use tilth_dem::{ContactHistory, DeviceView, Engine, EngineError, World};
@@ -333,7 +334,11 @@ impl GpuWorld {
         self.rebuild_if(flags, dt)?;
         for s in 0..n {
             let last = s + 1 == n;
-            let kernels: &[usize] = if last { &[1, 2, 3] } else { &[1, 2, 3, 0] };
+            // the state at the end of this step is read on the host (the energy check, or the
+            // end of the call): the next step's drift waits for it
+            let check = self.host.device_energy_check_due();
+            let ahead = !last && !check;
+            let kernels: &[usize] = if ahead { &[1, 2, 3, 0] } else { &[1, 2, 3] };
             let flags = self.dispatch(kernels).map_err(to_gpu)?;
             if flags & FLAG_OVERLAP != 0 {
                 // neither kick was made: the mirror diagnoses the drifted state
@@ -347,7 +352,15 @@ impl GpuWorld {
             }
             self.host.device_step_done(dt);
             self.steps += 1;
-            if !last {
+            if check {
+                // the energy-growth check, on the mirror: the particles written back
+                self.download_particles().map_err(to_gpu)?;
+                self.host.device_check_energy()?;
+            }
+            if ahead {
+                self.rebuild_if(flags, dt)?;
+            } else if !last {
+                let flags = self.dispatch(&[0]).map_err(to_gpu)?;
                 self.rebuild_if(flags, dt)?;
             }
         }
@@ -516,6 +529,29 @@ impl GpuWorld {
         Ok(())
     }
 
+    /// Writes the device's particle state (not the histories or the wall loads) into the
+    /// mirror: what its energy reads.
+    fn download_particles(&mut self) -> Result<(), GpuError> {
+        let state = read_back::<f64>(&self.ctx, buf(&self.bufs.state), self.counts.n * ST)?;
+        self.write_particles(&state);
+        Ok(())
+    }
+
+    fn write_particles(&mut self, state: &[f64]) {
+        let s = self.host.device_state_mut();
+        let v3 = |a: &[f64], k: usize| DVec3::new(a[k], a[k + 1], a[k + 2]);
+        for i in 0..self.counts.n {
+            let o = i * ST;
+            s.pos[i] = v3(state, o);
+            s.vel[i] = v3(state, o + 3);
+            s.omega[i] = v3(state, o + 6);
+            s.vel_pred[i] = v3(state, o + 9);
+            s.force[i] = v3(state, o + 12);
+            s.torque[i] = v3(state, o + 15);
+            s.elastic[i] = state[o + 21];
+        }
+    }
+
     /// Writes the device's state, histories and wall loads into the mirror.
     fn download(&mut self) -> Result<(), GpuError> {
         if !self.host_stale {
@@ -528,18 +564,9 @@ impl GpuWorld {
         let pairs_h = read_back::<f64>(&self.ctx, buf(&b.pairs_h), c.pairs * PH)?;
         let wcon_u = read_back::<u32>(&self.ctx, buf(&b.wcon_u), c.walls * 4)?;
         let wcon_x = read_back::<f64>(&self.ctx, buf(&b.wcon_x), c.walls * WX)?;
+        self.write_particles(&state);
         let s = self.host.device_state_mut();
         let v3 = |a: &[f64], k: usize| DVec3::new(a[k], a[k + 1], a[k + 2]);
-        for i in 0..c.n {
-            let o = i * ST;
-            s.pos[i] = v3(&state, o);
-            s.vel[i] = v3(&state, o + 3);
-            s.omega[i] = v3(&state, o + 6);
-            s.vel_pred[i] = v3(&state, o + 9);
-            s.force[i] = v3(&state, o + 12);
-            s.torque[i] = v3(&state, o + 15);
-            s.elastic[i] = state[o + 21];
-        }
         for k in 0..c.pairs {
             let o = k * PH;
             s.pair_history[k] = ContactHistory {

@@ -208,8 +208,16 @@ fn one_step_and_200_steps_agree_with_the_cpu_engine() {
             b.force
         );
     }
-    // elastic energy and momentum bookkeeping read from the mirror agree too
+    // elastic energy and the dissipation bookkeeping read from the mirror agree too: the
+    // energy-growth check ran on the mirror every 100 steps, as on the CPU, and set its reference
     let (eg, ec) = (g.energy(), cpu.energy());
+    assert!(ec.dissipated != 0.0);
+    assert!(
+        (eg.dissipated - ec.dissipated).abs() <= 1e-9 * ec.dissipated.abs(),
+        "dissipated {} against {}",
+        eg.dissipated,
+        ec.dissipated
+    );
     assert!(
         (eg.elastic - ec.elastic).abs() <= 1e-9 * ec.elastic.abs(),
         "elastic {} against {}",

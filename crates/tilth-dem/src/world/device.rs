@@ -155,4 +155,21 @@ impl World {
         self.steps += 1;
         self.profile.steps += 1;
     }
+
+    /// Whether the energy-growth check (`energy_check_interval`) is due at the end of the next
+    /// step: then the device writes the particles back after it, before it drifts on, and
+    /// calls [`World::device_check_energy`].
+    pub fn device_energy_check_due(&self) -> bool {
+        let every = self.config.energy_check_interval;
+        every > 0 && (self.steps + 1).is_multiple_of(every)
+    }
+
+    /// The CPU step's energy-growth check, on the state the device wrote back (the same
+    /// diagnosis as on the CPU).
+    pub fn device_check_energy(&mut self) -> Result<(), Diagnosis> {
+        let mut lap = crate::profile::Lap::start();
+        let r = self.check_energy();
+        self.profile.diagnostics_s += lap.lap();
+        r
+    }
 }
