@@ -449,11 +449,13 @@ impl GpuWorld {
             .limits()
             .max_storage_buffer_binding_size
             .min(dev.limits().max_buffer_size);
+        // `bytes` None: room for `len` bytes the kernels write before they read them
         let mut put = |slot: &mut Option<wgpu::Buffer>,
                        label: &str,
-                       bytes: &[u8]|
+                       len: usize,
+                       bytes: Option<&[u8]>|
          -> Result<(), GpuError> {
-            let size = (bytes.len() as u64).max(32).next_multiple_of(256);
+            let size = (len as u64).max(32).next_multiple_of(256);
             if size > limit {
                 return Err(GpuError::Input(format!(
                     "the step's {label} buffer needs {:.1} MB, beyond the {:.1} MB this device binds per buffer: run fewer particles on it",
@@ -472,33 +474,30 @@ impl GpuWorld {
                 }));
                 grown = true;
             }
-            if !bytes.is_empty() {
+            if let Some(bytes) = bytes.filter(|b| !b.is_empty()) {
                 q.write_buffer(slot.as_ref().expect("just made"), 0, bytes);
             }
             Ok(())
         };
+        let mut put_data = |slot: &mut Option<wgpu::Buffer>, label: &str, bytes: &[u8]| {
+            put(slot, label, bytes.len(), Some(bytes))
+        };
         let b = &mut self.bufs;
-        put(&mut b.globals, "globals", bytemuck::cast_slice(&up.globals))?;
-        put(&mut b.state, "state", bytemuck::cast_slice(&up.state))?;
-        put(&mut b.konst, "konst", bytemuck::cast_slice(&up.konst))?;
-        put(
+        let cast = bytemuck::cast_slice::<f64, u8>;
+        put_data(&mut b.globals, "globals", cast(&up.globals))?;
+        put_data(&mut b.state, "state", cast(&up.state))?;
+        put_data(&mut b.konst, "konst", cast(&up.konst))?;
+        put_data(
             &mut b.pairs_u,
             "pairs u32",
             bytemuck::cast_slice(&up.pairs_u),
         )?;
-        put(
-            &mut b.pairs_x,
-            "pairs f64",
-            bytemuck::cast_slice(&up.pairs_x),
-        )?;
-        put(
-            &mut b.pairs_h,
-            "pair histories",
-            bytemuck::cast_slice(&up.pairs_h),
-        )?;
-        put(&mut b.index_u, "index", bytemuck::cast_slice(&up.index_u))?;
-        put(&mut b.wcon_u, "walls u32", bytemuck::cast_slice(&up.wcon_u))?;
-        put(&mut b.wcon_x, "walls f64", bytemuck::cast_slice(&up.wcon_x))?;
+        put_data(&mut b.pairs_h, "pair histories", cast(&up.pairs_h))?;
+        put_data(&mut b.index_u, "index", bytemuck::cast_slice(&up.index_u))?;
+        put_data(&mut b.wcon_u, "walls u32", bytemuck::cast_slice(&up.wcon_u))?;
+        put_data(&mut b.wcon_x, "walls f64", cast(&up.wcon_x))?;
+        // every pair's outputs are written by `pair_forces` before `gather_kick` reads them
+        put(&mut b.pairs_x, "pairs f64", up.counts.pairs * PX * 8, None)?;
         q.write_buffer(&self.params, 0, bytemuck::cast_slice(&up.params));
         if grown {
             let b = &self.bufs;
@@ -609,7 +608,6 @@ struct Upload {
     state: Vec<f64>,
     konst: Vec<f64>,
     pairs_u: Vec<u32>,
-    pairs_x: Vec<f64>,
     pairs_h: Vec<f64>,
     index_u: Vec<u32>,
     wcon_u: Vec<u32>,
@@ -682,7 +680,6 @@ impl Upload {
         }
         // pairs in list order, with R*^{1/3} as the CPU's RadiusCache has it
         let mut pairs_u = Vec::with_capacity(npairs * 4);
-        let pairs_x = vec![0.0; npairs * PX];
         let mut pairs_h = vec![0.0; npairs * PH];
         let mut jcount = vec![0u32; n + 1];
         for i in 0..n {
@@ -753,7 +750,6 @@ impl Upload {
             state,
             konst,
             pairs_u,
-            pairs_x,
             pairs_h,
             index_u,
             wcon_u,
