@@ -105,3 +105,64 @@ fn the_backend_is_a_scenario_field_with_its_allowed_values() {
         .to_string();
     assert!(e.contains("backend") && e.contains("tpu"), "{e}");
 }
+
+/// At paper scale: the paper's bed (`PAPER_BED=FILE`, e.g. the `paper-cut` bench's cached bed)
+/// relaxing under the paper scenario's law, 20 steps on the GPU backend and on the CPU engine
+/// (2 threads), compared particle by particle. Ignored by default (a minute on lavapipe and a
+/// 19 MB bed): `PAPER_BED=… cargo test -p tilth-study --test bed_backend -- --ignored`.
+#[test]
+#[ignore]
+fn the_paper_bed_relaxes_alike_on_both_backends() {
+    let Ok(path) = std::env::var("PAPER_BED") else {
+        panic!("set PAPER_BED to the paper's bed file");
+    };
+    let Some(ctx) = tilth_dem_gpu::context_or_skip("the_paper_bed_relaxes_alike") else {
+        return;
+    };
+    let mut s = Scenario::from_toml_str(shipped("paper").unwrap(), "paper").unwrap();
+    s.threads = 2;
+    let b = bed::Bed::load(std::path::Path::new(&path)).unwrap();
+    let fraction = s
+        .time
+        .step_fraction
+        .min(tilth_study::relax::RELAX_STEP_FRACTION);
+    let (mut cpu, ts) = tilth_study::relax::relax_world(&s, &b, fraction).unwrap();
+    let (one, _) = tilth_study::relax::relax_world(&s, &b, fraction).unwrap();
+    let mut gpu = tilth_dem_gpu::GpuWorld::new(ctx, one).unwrap();
+    let steps = 20;
+    let t0 = std::time::Instant::now();
+    cpu.run(ts.dt, steps).unwrap();
+    let t_cpu = t0.elapsed().as_secs_f64();
+    let t0 = std::time::Instant::now();
+    gpu.run(ts.dt, steps).unwrap();
+    let g = gpu.world().unwrap();
+    let t_gpu = t0.elapsed().as_secs_f64();
+    let (pc, pg) = (cpu.particles(), g.particles());
+    let by_id = |p: &tilth_dem::Particles| {
+        let mut v: Vec<(u32, [tilth_dem::DVec3; 3])> = (0..p.len())
+            .map(|i| (p.id[i], [p.pos[i], p.vel[i], p.force[i]]))
+            .collect();
+        v.sort_by_key(|e| e.0);
+        v
+    };
+    let (a, c) = (by_id(pc), by_id(pg));
+    let mut worst = [0.0f64; 3];
+    let mut scale = [0.0f64; 3];
+    for (x, y) in a.iter().zip(&c) {
+        for q in 0..3 {
+            worst[q] = worst[q].max((x.1[q] - y.1[q]).length());
+            scale[q] = scale[q].max(x.1[q].length());
+        }
+    }
+    let rel: Vec<f64> = (0..3).map(|q| worst[q] / scale[q]).collect();
+    eprintln!(
+        "{} particles, {steps} steps: CPU (2 threads) {t_cpu:.1} s, GPU {t_gpu:.1} s; relative differences position {:.2e}, velocity {:.2e}, force {:.2e}; rebuilds {} / {}",
+        a.len(),
+        rel[0],
+        rel[1],
+        rel[2],
+        cpu.rebuilds(),
+        g.rebuilds()
+    );
+    assert!(rel.iter().all(|&e| e <= 1e-9), "{rel:?}");
+}
