@@ -44,7 +44,21 @@ enum Command {
     Scenario(scenario_cli::ScenarioArgs),
 }
 
+/// A closed pipe (`tilth calibrate status camp | head`) ends the program quietly, as it ends any
+/// Unix tool, instead of making `println!` panic: Rust ignores SIGPIPE by default.
+#[cfg(unix)]
+fn quiet_on_closed_pipe() {
+    // SAFETY: sets the disposition of one signal to its default before any thread is started.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
+}
+
+#[cfg(not(unix))]
+fn quiet_on_closed_pipe() {}
+
 fn main() {
+    quiet_on_closed_pipe();
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Run(args) => run_cli::run_cmd(args),

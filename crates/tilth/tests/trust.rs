@@ -592,3 +592,43 @@ fn a_tool_a_few_millimetres_from_a_wall_is_warned_of_and_a_periodic_axis_has_no_
     assert!(!out.contains("bin wall"), "{out}");
     assert!(!out.contains("beyond the periodic period"), "{out}");
 }
+
+/// `tilth … | head`: a reader that closes the pipe early ends `tilth` quietly (SIGPIPE), not
+/// with a panic and a backtrace on stderr.
+#[cfg(unix)]
+#[test]
+fn a_closed_output_pipe_ends_tilth_quietly() {
+    use std::io::{BufRead, BufReader};
+    use std::process::{Command, Stdio};
+    let mut child = Command::new(TILTH)
+        // a design of 5,017 runs: 170 kB of CSV, more than a pipe holds
+        .args([
+            "doe", "design", "bbd", "--factor", "A:0:1", "--factor", "B:0:1", "--factor", "C:0:1",
+            "--center", "5000",
+        ])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut first = String::new();
+    BufReader::new(child.stdout.take().unwrap())
+        .read_line(&mut first)
+        .unwrap();
+    // the reader is gone: the next writes find the pipe closed
+    let out = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!first.is_empty());
+    assert!(!err.contains("panicked"), "{err}");
+    use std::os::unix::process::ExitStatusExt;
+    assert!(
+        out.status.success() || out.status.signal() == Some(libc_sigpipe()),
+        "{:?}: {err}",
+        out.status
+    );
+}
+
+/// SIGPIPE's number on Linux and the BSDs.
+#[cfg(unix)]
+fn libc_sigpipe() -> i32 {
+    13
+}
