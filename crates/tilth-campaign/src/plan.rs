@@ -321,6 +321,14 @@ pub fn plan_text_with(
         }
         let _ = writeln!(s);
     }
+    if let Some(t) = &cfg.tracking {
+        let _ = writeln!(
+            s,
+            "  Tracking: the report correlates `{}` with `{}` over these design points (each the mean of its \
+             replicates): does the calibrated response follow the quantity it stands for?",
+            cfg.response, t.reference
+        );
+    }
     let (kmin, kmax) = stats::surface_factor_limits(&cfg.response_surface);
     let _ = writeln!(
         s,

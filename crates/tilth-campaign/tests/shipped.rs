@@ -75,6 +75,16 @@ fn the_reduced_campaign_is_the_paper_campaign_on_the_calibration_scenario() {
         plan.contains("Stage 0, noise: 5 runs") && plan.contains("Target: 5 runs"),
         "{plan}"
     );
+    // the contact mass is calibrated, and the report says how it follows the weighed soil
+    assert_eq!(cfg.response, "contact_mass_kg");
+    assert_eq!(
+        cfg.tracking.as_ref().map(|t| t.reference.as_str()),
+        Some("adhered_mass_kg")
+    );
+    assert!(
+        plan.contains("Tracking: the report correlates `contact_mass_kg` with `adhered_mass_kg`"),
+        "{plan}"
+    );
 }
 
 /// Every factor of the base scenario at the paper's calibrated value (C, E, G) or at its middle
