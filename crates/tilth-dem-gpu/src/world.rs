@@ -114,8 +114,6 @@ pub struct GpuWorld {
     dt: Option<f64>,
     /// The device is ahead of the host mirror.
     host_stale: bool,
-    /// Device steps made (for the profile).
-    steps: u64,
     /// Threads per workgroup of the step kernels.
     workgroup: u32,
 }
@@ -284,7 +282,6 @@ impl GpuWorld {
             counts: Counts::default(),
             dt: None,
             host_stale: false,
-            steps: 0,
             workgroup,
         })
     }
@@ -292,11 +289,6 @@ impl GpuWorld {
     /// The adapter this world runs on.
     pub fn context(&self) -> &GpuContext {
         &self.ctx
-    }
-
-    /// Steps made on the device.
-    pub fn device_steps(&self) -> u64 {
-        self.steps
     }
 
     /// The host mirror brought up to date (a transfer from the device when it is ahead).
@@ -351,7 +343,6 @@ impl GpuWorld {
                 });
             }
             self.host.device_step_done(dt);
-            self.steps += 1;
             if check {
                 // the energy-growth check, on the mirror: the particles written back
                 self.download_particles().map_err(to_gpu)?;

@@ -156,10 +156,18 @@ fn gpu_case(
     let (mut world, dt) = bench::settle_world(case, 1)?;
     world.step(dt)?;
     world.reset_profile();
-    let ctx = tilth_dem_gpu::GpuContext::new()?;
-    eprintln!("{}: GPU adapter {}", case.name(), ctx.adapter());
-    let mut engine = tilth_dem_gpu::GpuWorld::new(ctx, world)?;
+    let mut engine = on_gpu(case.name(), world)?;
     bench::time_engine(case.name(), &mut engine, dt, steps, 1)
+}
+
+/// `world` moved onto the GPU backend's adapter, which is named on stderr.
+fn on_gpu(
+    case: &str,
+    world: tilth_dem::World,
+) -> Result<tilth_dem_gpu::GpuWorld, tilth_dem_gpu::GpuError> {
+    let ctx = tilth_dem_gpu::GpuContext::new()?;
+    eprintln!("{case}: GPU adapter {}", ctx.adapter());
+    tilth_dem_gpu::GpuWorld::new(ctx, world)
 }
 
 /// The stage table of one case, indented under its row.
@@ -249,9 +257,7 @@ fn paper_relax_case(
     world.reset_profile();
     let fail = |e: Box<dyn std::error::Error + Send + Sync>| anyhow::anyhow!("paper-relax: {e}");
     if gpu {
-        let ctx = tilth_dem_gpu::GpuContext::new()?;
-        eprintln!("paper-relax: GPU adapter {}", ctx.adapter());
-        let mut engine = tilth_dem_gpu::GpuWorld::new(ctx, world)?;
+        let mut engine = on_gpu("paper-relax", world)?;
         bench::time_engine("paper-relax", &mut engine, ts.dt, steps, 1).map_err(fail)
     } else {
         bench::time_engine("paper-relax", &mut world, ts.dt, steps, threads).map_err(fail)
