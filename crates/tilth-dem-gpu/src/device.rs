@@ -113,7 +113,8 @@ impl GpuContext {
             // the conformance batches bind a few tens of MB; take what the adapter allows
             max_storage_buffer_binding_size: adapter.limits().max_storage_buffer_binding_size,
             max_buffer_size: adapter.limits().max_buffer_size,
-            // the step kernels bind 12 storage buffers (crate::world::STEP_STORAGE_BUFFERS)
+            // the step kernels bind 13 storage buffers, the neighbour build 15
+            // (crate::world::STEP_STORAGE_BUFFERS, LIST_STORAGE_BUFFERS)
             max_storage_buffers_per_shader_stage: adapter
                 .limits()
                 .max_storage_buffers_per_shader_stage

@@ -8,8 +8,9 @@
 //! with Coulomb slip and history, CDT rolling; SPEC §3) for a batch of contacts, one thread
 //! per contact. Its conformance with the CPU law is `tests/conformance.rs`. And [`GpuWorld`]:
 //! a `tilth_dem::World` stepped on the device (spheres, walls, periodic axes, every law; the
-//! neighbour list built on the host), an implementation of `tilth_dem::Engine`; its agreement
-//! with the CPU engine is `tests/step.rs`.
+//! neighbour lists built on the device except at the builds that sort the particles), an
+//! implementation of `tilth_dem::Engine`; its agreement with the CPU engine is
+//! `tests/step.rs`, its lists against the host's `tests/neighbours.rs`.
 //!
 //! Kernel rules (the traps of f64 on Vulkan): only +, −, ×, ÷ and √ on the device; every
 //! transcendental (ln e for β, cube roots) is precomputed on the host; no float atomics.
@@ -23,7 +24,7 @@ pub mod world;
 pub use contact::{ContactBatch, ContactKernel, ContactResults, PairTable};
 pub use device::{GpuContext, REQUIRED_FEATURES};
 pub use error::GpuError;
-pub use world::GpuWorld;
+pub use world::{GpuWorld, ListBuilds};
 
 /// The test policy of issue 15 for tests that need a device: the context, or `None` after
 /// printing why the test is skipped. Under `CI=true` a missing device is a failure (panics with

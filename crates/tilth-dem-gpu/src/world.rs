@@ -1,27 +1,35 @@
-//! [`GpuWorld`]: a [`World`] stepped on the device (issue 15, milestone 1: spheres, walls,
-//! periodic axes and every contact law; the neighbour list is built on the host).
+//! [`GpuWorld`]: a [`World`] stepped on the device (issue 15, milestones 1 and 2: spheres,
+//! walls, periodic axes and every contact law; the neighbour lists built on the device).
 //!
 //! The device holds the whole state between neighbour builds and advances it with the kernels
 //! of `shaders/step.wgsl`. A host [`World`] is kept as the mirror: it makes the first force
-//! evaluation, builds each neighbour list (carrying the contact histories over and sorting the
-//! particles exactly as the CPU step does) and makes every diagnosis. The mirror is brought up
-//! to date only at a build, a stop, or when [`GpuWorld::world`] is asked for.
+//! evaluation and every diagnosis, and the builds that sort the particles spatially (the
+//! second and every `sort_every`-th: the sort stays a host operation at that lower
+//! frequency). Every other build is made by the device (`lists.rs`, `shaders/lists.wgsl`):
+//! the particle–particle list and the particle–wall candidates with their histories carried
+//! over, the CPU's lists pair for pair, with no transfer of the particle state. With
+//! [`GpuWorld::set_device_lists`] off, the host makes every build (milestone 1's path, kept
+//! for comparisons). The mirror is brought up to date only at a host build, a stop, or when
+//! [`GpuWorld::world`] is asked for.
 //!
 //! One step on the device (the CPU's `World::step`, kernel by kernel):
-//! `kick_drift` (½ kick, velocity prediction, drift, rebuild test) → [host rebuild, upload] →
+//! `kick_drift` (½ kick, velocity prediction, drift, rebuild test) → [device build, or host
+//! build and upload] →
 //! `pair_forces` → `wall_forces` → `gather_kick` (each particle sums its contacts in a fixed
 //! order, the rolling clamp, ½ kick). The forces of one step and the next step's `kick_drift`
 //! go in one submission with one read of the flag word (an overlap beyond the limit stops the
 //! step before its second kick; the mirror then gives the diagnosis).
 //!
-//! Determinism: there are no atomics on values, only a flag word; each particle's sum runs in
-//! an order fixed by the host's lists. The same device, driver and binary give the same bits
+//! Determinism: there are no atomics on values, only a flag word (and, in the device build,
+//! integer counters whose placements are then sorted); each particle's sum runs in an order
+//! fixed by the lists, which are the same whether the device or the host built them. The
+//! same device, driver and binary give the same bits
 //! run to run and for any workgroup scheduling. Against the CPU engine the state differs by
 //! the summation order of each particle's forces (≈ 1e-16 relative per step).
 //!
 //! The energy-growth check (`energy_check_interval`) runs on the mirror: the particles are
 //! written back when it is due. Not on the device yet: moving bodies (milestone 3), sleeping
-//! particles, and the neighbour build itself (milestone 2).
+//! particles, and the spatial sort.
 
 use glam::DVec3;
 use tilth_dem::{ContactHistory, DeviceView, Engine, EngineError, World};
@@ -30,6 +38,10 @@ use wgpu::util::DeviceExt;
 use crate::contact::{entry, jkr_curve_table, read_back, PairTable};
 use crate::device::GpuContext;
 use crate::error::GpuError;
+
+mod lists;
+pub use lists::ListBuilds;
+use lists::{grow, ListBuild, RW};
 
 /// f64 slots per particle in the state buffer (see `shaders/step.wgsl`).
 const ST: usize = 24;
@@ -51,6 +63,8 @@ const FLAG_REBUILD: u32 = 1;
 const FLAG_OVERLAP: u32 = 2;
 /// Storage buffers the step kernels bind.
 pub const STEP_STORAGE_BUFFERS: u32 = 13;
+/// Storage buffers the neighbour-build kernels bind (`shaders/lists.wgsl`).
+pub const LIST_STORAGE_BUFFERS: u32 = 15;
 
 const STEP_WGSL: &str = concat!(
     include_str!("shaders/law.wgsl"),
@@ -116,6 +130,10 @@ pub struct GpuWorld {
     host_stale: bool,
     /// Threads per workgroup of the step kernels.
     workgroup: u32,
+    /// The step's parameters as last written (`StepParams`).
+    step_params: [u32; 8],
+    /// The device's neighbour build.
+    lists: ListBuild,
 }
 
 fn to_gpu(e: GpuError) -> EngineError {
@@ -150,9 +168,9 @@ impl GpuWorld {
             return Err(GpuError::Input(why));
         }
         let have = ctx.device.limits().max_storage_buffers_per_shader_stage;
-        if have < STEP_STORAGE_BUFFERS {
+        if have < STEP_STORAGE_BUFFERS.max(LIST_STORAGE_BUFFERS) {
             return Err(GpuError::Input(format!(
-                "the device allows {have} storage buffers per shader stage; the step kernels bind {STEP_STORAGE_BUFFERS}"
+                "the device allows {have} storage buffers per shader stage; the step kernels bind {STEP_STORAGE_BUFFERS}, the neighbour build {LIST_STORAGE_BUFFERS}"
             )));
         }
         let dev = &ctx.device;
@@ -230,6 +248,7 @@ impl GpuWorld {
                 reason: e.to_string(),
             });
         }
+        let lists = ListBuild::new(dev, workgroup)?;
         let table = PairTable::new(world.device_view().laws);
         let init = |label: &str, bytes: &[u8], usage: wgpu::BufferUsages| {
             dev.create_buffer_init(&wgpu::util::BufferInitDescriptor {
@@ -283,6 +302,8 @@ impl GpuWorld {
             dt: None,
             host_stale: false,
             workgroup,
+            step_params: [0; 8],
+            lists,
         })
     }
 
@@ -358,14 +379,37 @@ impl GpuWorld {
         Ok(())
     }
 
-    /// The neighbour build of the step whose drift set `flags`, on the host mirror.
+    /// With `on` (the default), the neighbour builds that sort nothing are made by the device;
+    /// without, every build is made by the host mirror and uploaded (milestone 1's path). The
+    /// lists, and so the results, are the same bits either way.
+    pub fn set_device_lists(&mut self, on: bool) {
+        self.lists.on_device = on;
+    }
+
+    /// The neighbour builds made so far by the device and by the host.
+    pub fn list_builds(&self) -> ListBuilds {
+        self.lists.builds
+    }
+
+    /// The neighbour build of the step whose drift set `flags`: on the device when no sort is
+    /// due and the device finds every particle where it can bin it, else on the host mirror.
     fn rebuild_if(&mut self, flags: u32, dt: f64) -> Result<(), EngineError> {
-        if flags & FLAG_REBUILD != 0 {
-            self.download().map_err(to_gpu)?;
-            self.host.device_rebuild()?;
-            self.upload(dt).map_err(to_gpu)?;
+        if flags & FLAG_REBUILD == 0 {
+            return Ok(());
         }
-        Ok(())
+        let start = std::time::Instant::now();
+        if self.lists.on_device
+            && self.host.device_build_on_device()
+            && self.device_build().map_err(to_gpu)?
+        {
+            self.host.device_built(start.elapsed().as_secs_f64());
+            self.lists.builds.device += 1;
+            return Ok(());
+        }
+        self.lists.builds.host += 1;
+        self.download().map_err(to_gpu)?;
+        self.host.device_rebuild()?;
+        self.upload(dt).map_err(to_gpu)
     }
 
     /// Runs kernels `which` (indices into [`KERNELS`]) in order and returns the flag word.
@@ -433,38 +477,13 @@ impl GpuWorld {
         let dev = &self.ctx.device;
         let q = &self.ctx.queue;
         let mut grown = self.bind.is_none();
-        let rw = wgpu::BufferUsages::STORAGE
-            | wgpu::BufferUsages::COPY_DST
-            | wgpu::BufferUsages::COPY_SRC;
-        let limit = dev
-            .limits()
-            .max_storage_buffer_binding_size
-            .min(dev.limits().max_buffer_size);
         // `bytes` None: room for `len` bytes the kernels write before they read them
         let mut put = |slot: &mut Option<wgpu::Buffer>,
                        label: &str,
                        len: usize,
                        bytes: Option<&[u8]>|
          -> Result<(), GpuError> {
-            let size = (len as u64).max(32).next_multiple_of(256);
-            if size > limit {
-                return Err(GpuError::Input(format!(
-                    "the step's {label} buffer needs {:.1} MB, beyond the {:.1} MB this device binds per buffer: run fewer particles on it",
-                    size as f64 / 1e6,
-                    limit as f64 / 1e6
-                )));
-            }
-            if slot.as_ref().is_none_or(|b| b.size() < size) {
-                // room to grow by a quarter before the next reallocation
-                let capacity = (size + size / 4).next_multiple_of(256).min(limit);
-                *slot = Some(dev.create_buffer(&wgpu::BufferDescriptor {
-                    label: Some(label),
-                    size: capacity,
-                    usage: rw,
-                    mapped_at_creation: false,
-                }));
-                grown = true;
-            }
+            grown |= grow(dev, slot, label, len, RW)?;
             if let Some(bytes) = bytes.filter(|b| !b.is_empty()) {
                 q.write_buffer(slot.as_ref().expect("just made"), 0, bytes);
             }
@@ -491,32 +510,44 @@ impl GpuWorld {
         put(&mut b.pairs_x, "pairs f64", up.counts.pairs * PX * 8, None)?;
         q.write_buffer(&self.params, 0, bytemuck::cast_slice(&up.params));
         if grown {
-            let b = &self.bufs;
-            self.bind = Some(dev.create_bind_group(&wgpu::BindGroupDescriptor {
-                label: Some("step"),
-                layout: &self.layout,
-                entries: &[
-                    entry(0, &self.pair_f),
-                    entry(1, &self.pair_u),
-                    entry(2, &self.curve),
-                    entry(3, buf(&b.globals)),
-                    entry(4, buf(&b.state)),
-                    entry(5, buf(&b.konst)),
-                    entry(6, buf(&b.pairs_u)),
-                    entry(7, buf(&b.pairs_x)),
-                    entry(8, buf(&b.index_u)),
-                    entry(9, buf(&b.wcon_u)),
-                    entry(10, buf(&b.wcon_x)),
-                    entry(11, &self.flags),
-                    entry(12, &self.params),
-                    entry(13, buf(&b.pairs_h)),
-                ],
-            }));
+            self.step_bind();
+            self.lists.bind = None;
         }
+        self.step_params = up.params;
+        self.lists.bases = up.bases;
         self.counts = up.counts;
         self.dt = Some(dt);
         self.host_stale = true;
         Ok(())
+    }
+
+    /// Makes the step's bind group over the present buffers.
+    fn step_bind(&mut self) {
+        let b = &self.bufs;
+        self.bind = Some(
+            self.ctx
+                .device
+                .create_bind_group(&wgpu::BindGroupDescriptor {
+                    label: Some("step"),
+                    layout: &self.layout,
+                    entries: &[
+                        entry(0, &self.pair_f),
+                        entry(1, &self.pair_u),
+                        entry(2, &self.curve),
+                        entry(3, buf(&b.globals)),
+                        entry(4, buf(&b.state)),
+                        entry(5, buf(&b.konst)),
+                        entry(6, buf(&b.pairs_u)),
+                        entry(7, buf(&b.pairs_x)),
+                        entry(8, buf(&b.index_u)),
+                        entry(9, buf(&b.wcon_u)),
+                        entry(10, buf(&b.wcon_x)),
+                        entry(11, &self.flags),
+                        entry(12, &self.params),
+                        entry(13, buf(&b.pairs_h)),
+                    ],
+                }),
+        );
     }
 
     /// Writes the device's particle state (not the histories or the wall loads) into the
@@ -554,26 +585,54 @@ impl GpuWorld {
         let pairs_h = read_back::<f64>(&self.ctx, buf(&b.pairs_h), c.pairs * PH)?;
         let wcon_u = read_back::<u32>(&self.ctx, buf(&b.wcon_u), c.walls * 4)?;
         let wcon_x = read_back::<f64>(&self.ctx, buf(&b.wcon_x), c.walls * WX)?;
+        let index = read_back::<u32>(&self.ctx, buf(&b.index_u), 3 * (c.n + 1))?;
         self.write_particles(&state);
+        // the lists as the device has them (built there, or as uploaded), with the positions
+        // at their build
+        let l = self.host.device_lists_mut();
+        l.pair_offsets.clear();
+        l.pair_offsets.extend_from_slice(&index[..c.n + 1]);
+        l.pair_js.clear();
+        l.pair_js.extend(pairs_u.chunks_exact(4).map(|u| u[1]));
+        l.pair_image.clear();
+        l.pair_image
+            .extend(pairs_u.chunks_exact(4).map(|u| (u[2] & 255) as u8));
+        l.pair_history.clear();
+        l.pair_history
+            .extend(pairs_u.chunks_exact(4).enumerate().map(|(k, u)| {
+                let o = k * PH;
+                ContactHistory {
+                    shear: [pairs_h[o], pairs_h[o + 1], pairs_h[o + 2]],
+                    bonded: u[3] != 0,
+                }
+            }));
+        l.wall_particle.clear();
+        l.wall_particle.extend(wcon_u.chunks_exact(4).map(|u| u[0]));
+        l.wall_index.clear();
+        l.wall_index
+            .extend(wcon_u.chunks_exact(4).map(|u| u[1] as u16));
+        l.wall_history.clear();
+        l.wall_history
+            .extend(wcon_u.chunks_exact(4).enumerate().map(|(k, u)| {
+                let o = k * WX;
+                ContactHistory {
+                    shear: [wcon_x[o + 13], wcon_x[o + 14], wcon_x[o + 15]],
+                    bonded: u[2] != 0,
+                }
+            }));
+        for (i, x) in l.at_build.iter_mut().enumerate() {
+            let o = i * ST + 18;
+            *x = DVec3::new(state[o], state[o + 1], state[o + 2]);
+        }
+        self.host.device_lists_written();
         let s = self.host.device_state_mut();
         let v3 = |a: &[f64], k: usize| DVec3::new(a[k], a[k + 1], a[k + 2]);
-        for k in 0..c.pairs {
-            let o = k * PH;
-            s.pair_history[k] = ContactHistory {
-                shear: [pairs_h[o], pairs_h[o + 1], pairs_h[o + 2]],
-                bonded: pairs_u[k * 4 + 3] != 0,
-            };
-        }
         for w in s.walls.iter_mut() {
             w.force = DVec3::ZERO;
             w.torque = DVec3::ZERO;
         }
         for k in 0..c.walls {
             let o = k * WX;
-            s.wall_history[k] = ContactHistory {
-                shear: [wcon_x[o + 13], wcon_x[o + 14], wcon_x[o + 15]],
-                bonded: wcon_u[k * 4 + 2] != 0,
-            };
             if wcon_u[k * 4 + 3] != 0 {
                 // forces.rs `walls`: the wall feels −F at the contact point
                 let wall = &mut s.walls[wcon_u[k * 4 + 1] as usize];
@@ -605,6 +664,7 @@ struct Upload {
     wcon_x: Vec<f64>,
     params: [u32; 8],
     counts: Counts,
+    bases: lists::GlobalBases,
 }
 
 impl Upload {
@@ -640,6 +700,17 @@ impl Upload {
             }
             e[15] = w.material as f64;
             globals.extend_from_slice(&e);
+        }
+        // what the device's neighbour build reads (lists.wgsl)
+        let bases = lists::GlobalBases {
+            list_gap: globals.len() as u32,
+            wall_gap: (globals.len() + nm * nm) as u32,
+            domain: (globals.len() + 2 * nm * nm) as u32,
+        };
+        globals.extend_from_slice(&v.list_gap[..nm * nm]);
+        globals.extend_from_slice(&v.wall_gap[..nm * nm]);
+        for x in [v.domain.lo, v.domain.hi, v.domain.lengths()] {
+            globals.extend_from_slice(&x.to_array());
         }
         let mut state = vec![0.0; n * ST];
         let mut konst = vec![0.0; n * KN];
@@ -746,6 +817,7 @@ impl Upload {
             wcon_u,
             wcon_x,
             params,
+            bases,
             counts: Counts {
                 n,
                 pairs: npairs,

@@ -177,14 +177,17 @@ fn one_step_and_200_steps_agree_with_the_cpu_engine() {
 
     cpu.run(dt, 199).unwrap();
     gpu.run(dt, 199).unwrap();
+    // the builds that sort nothing were the device's (milestone 2), the others the host's
+    let builds = gpu.list_builds();
     let g = gpu.world().unwrap();
     let e200 = relative_errors(g, &cpu);
     eprintln!(
-        "1 step: {e1:?}; 200 steps: {e200:?}; rebuilds cpu {} gpu {}, {} contacts",
+        "1 step: {e1:?}; 200 steps: {e200:?}; rebuilds cpu {} gpu {} ({builds:?}), {} contacts",
         cpu.rebuilds(),
         g.rebuilds(),
         cpu.contacts().len()
     );
+    assert!(builds.device >= 10 && builds.host >= 5, "{builds:?}");
     assert!(e200.iter().all(|&e| e <= 1e-9), "after 200 steps: {e200:?}");
     // the bed was busy: lists rebuilt (with sorting) and contacts of every kind
     assert!(cpu.rebuilds() >= 4, "{} rebuilds", cpu.rebuilds());
@@ -236,6 +239,7 @@ fn gpu_runs_are_bit_identical_for_any_workgroup_and_resume_on_either_backend() {
     let (w, dt) = bed(false);
     let mut first = GpuWorld::new(ctx, w).unwrap();
     first.run(dt, 150).unwrap();
+    assert!(first.list_builds().device >= 5, "{:?}", first.list_builds());
     let reference = first.world().unwrap().clone_state_bits();
     drop(first);
 

@@ -1,5 +1,6 @@
 // The velocity-Verlet step of tilth_dem::World on the device (issue 15, milestone 1: spheres,
-// walls, periodic axes, every contact law; the neighbour list is built on the host). The host
+// walls, periodic axes, every contact law; the neighbour lists are built by lists.wgsl, or by
+// the host at the builds that sort the particles: the same lists either way). The host
 // concatenates law.wgsl in front of this file. Each kernel mirrors its CPU counterpart
 // expression by expression (crates/tilth-dem/src/integrate.rs, forces.rs), so that the two
 // differ only by the order in which a particle's contact forces are summed.
@@ -8,7 +9,7 @@
 // → gather_kick (a thread per particle: sums its pairs in a fixed order, its walls, the rolling
 // clamp, the second half kick) → kick_drift of the next step (the first half kick, the velocity
 // prediction, the drift, and the rebuild test). No float atomics: every sum is a gather in an
-// order fixed by the host's lists, so a run is bit-identical run to run on one device.
+// order fixed by the lists, so a run is bit-identical run to run on one device.
 //
 // Buffer layouts (mirrored in world.rs):
 //   state[n × ST]:   pos 0, vel 3, ω 6, v_pred 9, F 12, τ 15, x_build 18, elastic 21

@@ -6,9 +6,16 @@
 //! [`World::device_view`] is what the device uploads after a build; [`World::device_state_mut`]
 //! is where it writes its state back (at a build, a save or a stop) without marking the world
 //! changed, so that the lists, the histories and the energy reference stay valid.
+//!
+//! A backend that builds the neighbour lists itself (milestone 2) asks
+//! [`World::device_build_on_device`] whether the next build may skip the host (no spatial sort
+//! due, slots unchanged), lays the cell grid of [`World::device_grid`] over the occupied box,
+//! counts the build with [`World::device_built`], and writes its lists back through
+//! [`World::device_lists_mut`] (then [`World::device_lists_written`]).
 
 use super::World;
 use crate::diagnostics::Diagnosis;
+use crate::domain::Domain;
 use crate::neighbours::image_shifts;
 use crate::particles::Particles;
 use crate::walls::Wall;
@@ -52,6 +59,57 @@ pub struct DeviceView<'a> {
     pub gravity: DVec3,
     /// Allowed overlap as a fraction of the smaller radius (particle–particle, particle–wall).
     pub overlap_limit: f64,
+    /// nm × nm neighbour-list gap (m): a pair of materials (a, b) is listed when its surface
+    /// gap is below `list_gap[a · nm + b]` (the interaction range plus the skin).
+    pub list_gap: &'a [f64],
+    /// nm × nm particle–wall list gap (m), particle material × wall material.
+    pub wall_gap: &'a [f64],
+    /// The domain (its box and periodic axes).
+    pub domain: Domain,
+}
+
+/// The cell grid of a neighbour build over the occupied box ([`World::device_grid`]): the
+/// `CellGrid` the CPU's build would bin the same positions into, value for value.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DeviceGrid {
+    /// Cells along each axis.
+    pub n: [usize; 3],
+    /// Cells along each axis of the grid over the whole domain (an upper bound of `n`).
+    pub full_n: [usize; 3],
+    /// Lower corner of cell (0, 0, 0) (m).
+    pub origin: DVec3,
+    /// Cells per metre along each axis (1/m).
+    pub inv_size: DVec3,
+}
+
+impl DeviceGrid {
+    /// The cell index of a position, as `CellGrid::coords` and `CellGrid::index` compute it.
+    pub fn cell(&self, x: DVec3) -> usize {
+        let u = (x - self.origin) * self.inv_size;
+        let mut c = [0usize; 3];
+        for a in 0..3 {
+            c[a] = if u[a] >= 0.0 {
+                (u[a] as usize).min(self.n[a] - 1)
+            } else {
+                0
+            };
+        }
+        (c[2] * self.n[1] + c[1]) * self.n[0] + c[0]
+    }
+}
+
+/// The lists of a [`World`] as a device that built them writes them back (CSR as in
+/// [`DeviceView`]): resize each to the device's counts and fill it.
+pub struct DeviceLists<'a> {
+    pub pair_offsets: &'a mut Vec<u32>,
+    pub pair_js: &'a mut Vec<u32>,
+    pub pair_image: &'a mut Vec<u8>,
+    pub pair_history: &'a mut Vec<ContactHistory>,
+    pub wall_particle: &'a mut Vec<u32>,
+    pub wall_index: &'a mut Vec<u16>,
+    pub wall_history: &'a mut Vec<ContactHistory>,
+    /// Positions at the last build (m).
+    pub at_build: &'a mut [DVec3],
 }
 
 /// Mutable views of the state a device advances (see the module notes).
@@ -110,6 +168,9 @@ impl World {
             half_skin: 0.5 * self.skin,
             gravity: self.config.gravity,
             overlap_limit: self.config.max_overlap_fraction,
+            list_gap: &self.list_gap,
+            wall_gap: &self.wall_gap,
+            domain: self.config.domain,
         }
     }
 
@@ -171,5 +232,141 @@ impl World {
         let r = self.check_energy();
         self.profile.diagnostics_s += lap.lap();
         r
+    }
+
+    /// Whether the next neighbour build may be made by the device without the host: no
+    /// spatial sort is due at it (sorting stays a host operation, at the second build and
+    /// every `sort_every` builds), the slots and the radius tables are as the last build left
+    /// them, and there are particles. Otherwise the device calls [`World::device_rebuild`].
+    pub fn device_build_on_device(&self) -> bool {
+        let (every, k) = (self.config.sort_every as u64, self.rebuilds);
+        // `rebuild`'s schedule
+        let sorts = every > 0 && k > 0 && (k == 1 || k.is_multiple_of(every));
+        !sorts
+            && k > 0
+            && !self.slots_changed
+            && !self.stale_tables
+            && !self.stale_list
+            && !self.particles.is_empty()
+            && self.prev_index.len() == self.particles.len()
+    }
+
+    /// The cell grid the CPU's neighbour build lays over positions whose lowest and highest
+    /// coordinates are `lo` and `hi` (m): `CellGrid::configure` for the domain, the neighbour
+    /// cut-off and the particle count, then `CellGrid::fit` to the occupied box, the same
+    /// arithmetic step by step (see `cells.rs`; [`World::device_grid_agrees`] checks it against
+    /// the CPU's binning).
+    pub fn device_grid(&self, lo: DVec3, hi: DVec3) -> DeviceGrid {
+        let domain = &self.config.domain;
+        let len = domain.lengths();
+        // configure
+        let cap = (8 * self.particles.len()).max(64) as f64;
+        let mut size = self.cell_size;
+        let full_n = loop {
+            let mut n = [1usize; 3];
+            for a in 0..3 {
+                let k = (len[a] / size).floor().clamp(1.0, 4096.0) as usize;
+                n[a] = if domain.periodic[a] { k.max(3) } else { k };
+            }
+            if (n[0] * n[1] * n[2]) as f64 <= cap
+                || n.iter()
+                    .zip(domain.periodic)
+                    .all(|(&k, p)| k <= if p { 3 } else { 1 })
+            {
+                break n;
+            }
+            size *= 1.25;
+        };
+        let inv_size = DVec3::new(
+            full_n[0] as f64 / len.x,
+            full_n[1] as f64 / len.y,
+            full_n[2] as f64 / len.z,
+        );
+        // fit
+        let size = DVec3::ONE / inv_size;
+        let mut n = full_n;
+        let mut origin = domain.lo;
+        for a in 0..3 {
+            if domain.periodic[a] || !(lo[a].is_finite() && hi[a].is_finite()) {
+                continue;
+            }
+            let cell = |x: f64| {
+                let u = (x - domain.lo[a]) / size[a];
+                if u >= 0.0 {
+                    (u as usize).min(full_n[a] - 1)
+                } else {
+                    0
+                }
+            };
+            let (c0, c1) = (cell(lo[a]), cell(hi[a]));
+            origin[a] = domain.lo[a] + c0 as f64 * size[a];
+            n[a] = c1 - c0 + 1;
+        }
+        DeviceGrid {
+            n,
+            full_n,
+            origin,
+            inv_size,
+        }
+    }
+
+    /// Checks [`World::device_grid`] against the CPU's own grid: valid right after a host
+    /// build (the cells binned from the present positions). `Err` names the first difference.
+    pub fn device_grid_agrees(&self) -> Result<(), String> {
+        let pos = &self.particles.pos;
+        let lo = pos.iter().fold(DVec3::INFINITY, |a, &x| a.min(x));
+        let hi = pos.iter().fold(DVec3::NEG_INFINITY, |a, &x| a.max(x));
+        let g = self.device_grid(lo, hi);
+        if g.n != self.cells.n {
+            return Err(format!(
+                "cells {:?} against the CPU's {:?}",
+                g.n, self.cells.n
+            ));
+        }
+        for (i, &x) in pos.iter().enumerate() {
+            let c = g.cell(x) as u32;
+            if self.cells.cell_of.get(i) != Some(&c) {
+                return Err(format!(
+                    "particle slot {i} in cell {c}, the CPU's {:?}",
+                    self.cells.cell_of.get(i)
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// Counts a neighbour build the device made in `seconds` (s) of wall time, as
+    /// [`World::device_rebuild`] counts its own. The slots are unchanged (`prev_index` stays
+    /// the identity); the lists and the positions at the build reach the mirror later through
+    /// [`World::device_lists_mut`].
+    pub fn device_built(&mut self, seconds: f64) {
+        self.rebuilds += 1;
+        self.profile.neighbour_builds += 1;
+        self.profile.neighbour_build_s += seconds;
+        self.stale_list = false;
+        self.slots_changed = false;
+    }
+
+    /// Where a device that built the lists writes them back (with the positions at the build).
+    /// Call [`World::device_lists_written`] after.
+    pub fn device_lists_mut(&mut self) -> DeviceLists<'_> {
+        let nb = &mut self.neighbours;
+        let wc = &mut self.wall_contacts;
+        DeviceLists {
+            pair_offsets: &mut nb.offsets,
+            pair_js: &mut nb.js,
+            pair_image: &mut nb.image,
+            pair_history: &mut nb.history,
+            wall_particle: &mut wc.particle,
+            wall_index: &mut wc.wall,
+            wall_history: &mut wc.history,
+            at_build: &mut self.at_build,
+        }
+    }
+
+    /// After [`World::device_lists_mut`]: the force pass's reduction blocks are chosen for the
+    /// written list, as a CPU build chooses them.
+    pub fn device_lists_written(&mut self) {
+        self.neighbours.choose_blocks();
     }
 }
