@@ -6,6 +6,10 @@
 
 use glam::DVec3;
 
+mod batch;
+mod lane;
+pub use batch::LANES;
+
 use crate::cohesion::{CohesionArea, LinearCohesion};
 use crate::damping;
 use crate::equivalent::{effective_shear_modulus, effective_youngs_modulus};

@@ -23,7 +23,9 @@ pub mod timestep;
 pub use cohesion::{CohesionArea, LinearCohesion};
 pub use equivalent::{equivalent_mass, equivalent_radius};
 pub use error::ContactError;
-pub use law::{ContactForces, ContactGeometry, ContactHistory, Interaction, PairLaw, RadiusCache};
+pub use law::{
+    ContactForces, ContactGeometry, ContactHistory, Interaction, PairLaw, RadiusCache, LANES,
+};
 pub use material::Material;
 pub use normal::jkr::{Jkr, JkrCoefficients};
 pub use normal::{JkrVariant, NormalModel};

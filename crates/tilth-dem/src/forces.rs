@@ -16,7 +16,7 @@
 use crate::neighbours::NeighbourList;
 use crate::walls::Wall;
 use glam::DVec3;
-use tilth_contact::{ContactForces, ContactGeometry, ContactHistory, PairLaw, RadiusCache};
+use tilth_contact::{ContactForces, ContactGeometry, ContactHistory, PairLaw, RadiusCache, LANES};
 
 /// The per-particle sums a force pass fills: contact force (N), tangential torque (N m),
 /// rolling torque before the clamp (N m), elastic energy (J).
@@ -197,11 +197,8 @@ pub(crate) struct Kernel<'a> {
 }
 
 impl Kernel<'_> {
-    /// Contact of slots i < j (j seen through periodic image `image`), or `None` when apart.
-    ///
-    /// Geometry (SPEC §3): n = (xᵢ − xⱼ)/|xᵢ − xⱼ| points from j to i, δ = Rᵢ + Rⱼ − |xᵢ − xⱼ|,
-    /// contact point at the middle of the overlap (armᵢ = Rᵢ − δ/2, armⱼ = Rⱼ − δ/2), relative
-    /// velocity of i's surface w.r.t. j's there: vᵢ − vⱼ − (armᵢ ωᵢ + armⱼ ωⱼ) × n.
+    /// Contact of slots i < j (j seen through periodic image `image`), or `None` when apart
+    /// (geometry: [`Kernel::pair_geometry`]).
     #[inline(always)]
     pub fn pair(
         &self,
@@ -226,6 +223,26 @@ impl Kernel<'_> {
         v: &mut Violation,
         cache: &mut RadiusCache,
     ) -> Option<ContactForces> {
+        let (c, li) = self.pair_geometry(i, j, image, h, v)?;
+        self.laws[li].compute_cached(&c, h, cache)
+    }
+
+    /// The geometry of the contact of slots i < j and the index of its law in `laws`, or `None`
+    /// when the pair does not reach the law (out of range, which also clears its history, or
+    /// a hysteretic JKR pair apart and unbonded). [`Kernel::pair_cached`] is this and the law.
+    ///
+    /// Geometry (SPEC §3): n = (xᵢ − xⱼ)/|xᵢ − xⱼ| points from j to i, δ = Rᵢ + Rⱼ − |xᵢ − xⱼ|,
+    /// contact point at the middle of the overlap (armᵢ = Rᵢ − δ/2, armⱼ = Rⱼ − δ/2), relative
+    /// velocity of i's surface w.r.t. j's there: vᵢ − vⱼ − (armᵢ ωᵢ + armⱼ ωⱼ) × n.
+    #[inline(always)]
+    pub fn pair_geometry(
+        &self,
+        i: usize,
+        j: usize,
+        image: u8,
+        h: &mut ContactHistory,
+        v: &mut Violation,
+    ) -> Option<(ContactGeometry, usize)> {
         let d = self.pos[i] - (self.pos[j] + self.shifts[image as usize]);
         let (ri, rj) = (self.radius[i], self.radius[j]);
         let rsum = ri + rj;
@@ -268,7 +285,7 @@ impl Kernel<'_> {
             inertia_j: self.inertia[j],
             dt: self.dt,
         };
-        self.laws[li].compute_cached(&c, h, cache)
+        Some((c, li))
     }
 
     /// Contact of slot i with `wall` (static), or `None`. R* = Rᵢ, m* = mᵢ, armⱼ = 0, Iⱼ = ∞;
@@ -493,9 +510,19 @@ impl Pass<'_> {
         let mut v = Violation::default();
         let mut cache = RadiusCache::default();
         let p0 = self.offsets[row0] as usize;
+        let mut out = Out {
+            row0,
+            win_end,
+            row: Row::new(row0),
+            force: &mut *w.force,
+            torque: &mut *w.torque,
+            rolling: &mut *w.rolling,
+            elastic: &mut *w.elastic,
+            far,
+        };
+        let mut lanes = Lanes::new();
         for i in row0..row1 {
             let (s, e) = (self.offsets[i] as usize, self.offsets[i + 1] as usize);
-            let (mut fi, mut ti, mut ri, mut ei) = (DVec3::ZERO, DVec3::ZERO, DVec3::ZERO, 0.0);
             for p in s..e {
                 let j = self.js[p] as usize;
                 let mode = match k.sleep {
@@ -505,44 +532,201 @@ impl Pass<'_> {
                 if mode == PairMode::Skip {
                     continue;
                 }
-                let Some(c) = k.pair_cached(
-                    i,
-                    j,
-                    self.image[p],
-                    &mut w.history[p - p0],
-                    &mut v,
-                    &mut cache,
-                ) else {
+                let h = &mut w.history[p - p0];
+                let Some((c, li)) = k.pair_geometry(i, j, self.image[p], h, &mut v) else {
                     continue;
                 };
-                ei += c.elastic_energy;
-                if mode == PairMode::Energy {
-                    continue;
+                let h = *h;
+                if lanes.len > 0 && lanes.law != li {
+                    lanes.flush(k, w.history, p0, &mut cache, &mut out);
                 }
-                fi += c.force;
-                ti += c.torque_i;
-                ri += c.rolling_i;
-                if j < win_end {
-                    let l = j - row0;
-                    w.force[l] -= c.force;
-                    w.torque[l] += c.torque_j;
-                    w.rolling[l] += c.rolling_j;
-                } else {
-                    far.push(FarPair {
-                        j: j as u32,
-                        force: c.force,
-                        torque_j: c.torque_j,
-                        rolling_j: c.rolling_j,
-                    });
+                lanes.push(c, h, li, Queued { i, j, p, mode });
+                if lanes.len == LANES {
+                    lanes.flush(k, w.history, p0, &mut cache, &mut out);
                 }
             }
-            let l = i - row0;
-            w.force[l] += fi;
-            w.torque[l] += ti;
-            w.rolling[l] += ri;
-            w.elastic[l] = ei;
         }
+        lanes.flush(k, w.history, p0, &mut cache, &mut out);
+        out.finish_rows_before(row1);
         v
+    }
+}
+
+/// A listed pair whose law is pending in [`Lanes`]: its slots, its pair index, its mode.
+#[derive(Clone, Copy)]
+struct Queued {
+    i: usize,
+    j: usize,
+    p: usize,
+    mode: PairMode,
+}
+
+/// Up to [`LANES`] contacts of one law, evaluated together by [`PairLaw::compute_lanes`] (the
+/// scalar law's bits, lane by lane) and then added in the order they were listed, so that the
+/// sums are those of the one-at-a-time loop.
+struct Lanes {
+    geometry: [ContactGeometry; LANES],
+    history: [ContactHistory; LANES],
+    queued: [Queued; LANES],
+    len: usize,
+    law: usize,
+}
+
+impl Lanes {
+    fn new() -> Self {
+        let c = ContactGeometry {
+            delta: 0.0,
+            normal: DVec3::Z,
+            r_star: 1.0,
+            m_star: 1.0,
+            rel_vel: DVec3::ZERO,
+            arm_i: 1.0,
+            arm_j: 1.0,
+            omega_i: DVec3::ZERO,
+            omega_j: DVec3::ZERO,
+            inertia_i: 1.0,
+            inertia_j: 1.0,
+            dt: 1.0,
+        };
+        Lanes {
+            geometry: [c; LANES],
+            history: [ContactHistory::default(); LANES],
+            queued: [Queued {
+                i: 0,
+                j: 0,
+                p: 0,
+                mode: PairMode::Full,
+            }; LANES],
+            len: 0,
+            law: 0,
+        }
+    }
+
+    #[inline(always)]
+    fn push(&mut self, c: ContactGeometry, h: ContactHistory, law: usize, q: Queued) {
+        let l = self.len;
+        self.geometry[l] = c;
+        self.history[l] = h;
+        self.queued[l] = q;
+        self.law = law;
+        self.len += 1;
+    }
+
+    /// Evaluates the pending contacts, stores their histories back (`history` holds the pairs
+    /// from pair index `p0` on) and adds their forces in listed order.
+    #[inline]
+    fn flush(
+        &mut self,
+        k: &Kernel,
+        history: &mut [ContactHistory],
+        p0: usize,
+        cache: &mut RadiusCache,
+        out: &mut Out,
+    ) {
+        let n = self.len;
+        if n == 0 {
+            return;
+        }
+        self.len = 0;
+        let law = &k.laws[self.law];
+        if n == 1 {
+            let q = self.queued[0];
+            let h = &mut history[q.p - p0];
+            if let Some(c) = law.compute_cached(&self.geometry[0], h, cache) {
+                out.add(q, &c);
+            }
+            return;
+        }
+        // spare lanes repeat lane 0; their results are not used
+        for l in n..LANES {
+            self.geometry[l] = self.geometry[0];
+            self.history[l] = self.history[0];
+        }
+        let forces = law.compute_lanes(&self.geometry, &mut self.history, cache);
+        for ((q, h), f) in self.queued.iter().zip(&self.history).zip(&forces).take(n) {
+            history[q.p - p0] = *h;
+            if let Some(c) = f {
+                out.add(*q, c);
+            }
+        }
+    }
+}
+
+/// The sums of the row being filled.
+struct Row {
+    i: usize,
+    force: DVec3,
+    torque: DVec3,
+    rolling: DVec3,
+    elastic: f64,
+}
+
+impl Row {
+    fn new(i: usize) -> Self {
+        Row {
+            i,
+            force: DVec3::ZERO,
+            torque: DVec3::ZERO,
+            rolling: DVec3::ZERO,
+            elastic: 0.0,
+        }
+    }
+}
+
+/// Where a block's contacts go: the window of this block and the next (from `row0`), the far
+/// buffer beyond it, and the open row. Contacts arrive in listed order; a row's sums are added
+/// to its slot when the first contact of a later row arrives (or at the block's end), which is
+/// when the one-at-a-time loop added them.
+struct Out<'a> {
+    row0: usize,
+    win_end: usize,
+    row: Row,
+    force: &'a mut [DVec3],
+    torque: &'a mut [DVec3],
+    rolling: &'a mut [DVec3],
+    elastic: &'a mut [f64],
+    far: &'a mut Vec<FarPair>,
+}
+
+impl Out<'_> {
+    /// Closes every row before `i` (rows without contacts add zero and store zero energy).
+    #[inline]
+    fn finish_rows_before(&mut self, i: usize) {
+        while self.row.i < i {
+            let l = self.row.i - self.row0;
+            self.force[l] += self.row.force;
+            self.torque[l] += self.row.torque;
+            self.rolling[l] += self.row.rolling;
+            self.elastic[l] = self.row.elastic;
+            self.row = Row::new(self.row.i + 1);
+        }
+    }
+
+    #[inline(always)]
+    fn add(&mut self, q: Queued, c: &ContactForces) {
+        if q.i != self.row.i {
+            self.finish_rows_before(q.i);
+        }
+        self.row.elastic += c.elastic_energy;
+        if q.mode == PairMode::Energy {
+            return;
+        }
+        self.row.force += c.force;
+        self.row.torque += c.torque_i;
+        self.row.rolling += c.rolling_i;
+        if q.j < self.win_end {
+            let l = q.j - self.row0;
+            self.force[l] -= c.force;
+            self.torque[l] += c.torque_j;
+            self.rolling[l] += c.rolling_j;
+        } else {
+            self.far.push(FarPair {
+                j: q.j as u32,
+                force: c.force,
+                torque_j: c.torque_j,
+                rolling_j: c.rolling_j,
+            });
+        }
     }
 }
 

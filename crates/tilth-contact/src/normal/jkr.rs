@@ -86,6 +86,12 @@ impl Jkr {
         }
     }
 
+    /// The universal curve the hot path reads its root from (`None` for γ = 0).
+    #[inline]
+    pub(crate) fn curve(&self) -> Option<&'static super::jkr_curve::JkrCurve> {
+        self.curve
+    }
+
     /// Precomputes the constants for surface energy γ ≥ 0 (J/m²) and E* > 0 (Pa).
     pub fn new(surface_energy: f64, e_star: f64) -> Self {
         use std::f64::consts::PI;

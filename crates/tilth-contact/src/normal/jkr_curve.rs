@@ -22,10 +22,10 @@
 use std::sync::OnceLock;
 
 /// Table spacing in u and its inverse.
-const H: f64 = 1.0 / 16.0;
-const INV_H: f64 = 16.0;
+pub(crate) const H: f64 = 1.0 / 16.0;
+pub(crate) const INV_H: f64 = 16.0;
 /// Intervals of the table: u ∈ [0, N h] = [0, 16].
-const N: usize = 256;
+pub(crate) const N: usize = 256;
 
 /// The fold of S⁴ − 2S = X: S_f = 2^{−1/3}, X_f = S_f⁴ − 2S_f = −3·2^{−4/3}.
 pub const S_FOLD: f64 = 0.793_700_525_984_099_8;
