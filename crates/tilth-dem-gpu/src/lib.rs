@@ -8,9 +8,10 @@
 //! with Coulomb slip and history, CDT rolling; SPEC §3) for a batch of contacts, one thread
 //! per contact. Its conformance with the CPU law is `tests/conformance.rs`. And [`GpuWorld`]:
 //! a `tilth_dem::World` stepped on the device (spheres, walls, periodic axes, every law; the
-//! neighbour lists built on the device except at the builds that sort the particles), an
-//! implementation of `tilth_dem::Engine`; its agreement with the CPU engine is
-//! `tests/step.rs`, its lists against the host's `tests/neighbours.rs`.
+//! neighbour lists built on the device except at the builds that sort the particles; moving
+//! mesh tools with their candidate lists built on the host), an implementation of
+//! `tilth_dem::Engine`; its agreement with the CPU engine is `tests/step.rs` (with tools
+//! `tests/bodies.rs`), its lists against the host's `tests/neighbours.rs`.
 //!
 //! Kernel rules (the traps of f64 on Vulkan): only +, −, ×, ÷ and √ on the device; every
 //! transcendental (ln e for β, cube roots) is precomputed on the host; no float atomics.

@@ -1,5 +1,6 @@
-//! [`GpuWorld`]: a [`World`] stepped on the device (issue 15, milestones 1 and 2: spheres,
-//! walls, periodic axes and every contact law; the neighbour lists built on the device).
+//! [`GpuWorld`]: a [`World`] stepped on the device (issue 15, milestones 1–3: spheres, walls,
+//! periodic axes and every contact law; the neighbour lists built on the device; moving mesh
+//! tools, `world/bodies.rs`).
 //!
 //! The device holds the whole state between neighbour builds and advances it with the kernels
 //! of `shaders/step.wgsl`. A host [`World`] is kept as the mirror: it makes the first force
@@ -14,9 +15,11 @@
 //!
 //! One step on the device (the CPU's `World::step`, kernel by kernel):
 //! `kick_drift` (½ kick, velocity prediction, drift, rebuild test) → [device build, or host
-//! build and upload] →
-//! `pair_forces` → `wall_forces` → `gather_kick` (each particle sums its contacts in a fixed
-//! order, the rolling clamp, ½ kick). The forces of one step and the next step's `kick_drift`
+//! build and upload; the tool candidates rebuilt on the host when due, the tools' frames of
+//! the step uploaded] →
+//! `pair_forces` → `wall_forces` → `body_forces` → `gather_kick` (each particle sums its
+//! contacts in a fixed order, the rolling clamp, ½ kick) → `part_loads` (the tools' loads and
+//! work). The forces of one step and the next step's `kick_drift`
 //! go in one submission with one read of the flag word (an overlap beyond the limit stops the
 //! step before its second kick; the mirror then gives the diagnosis).
 //!
@@ -28,8 +31,9 @@
 //! the summation order of each particle's forces (≈ 1e-16 relative per step).
 //!
 //! The energy-growth check (`energy_check_interval`) runs on the mirror: the particles are
-//! written back when it is due. Not on the device yet: moving bodies (milestone 3), sleeping
-//! particles, and the spatial sort.
+//! written back when it is due. Not on the device yet: sleeping particles, per-triangle tool
+//! forces (`record_triangle_forces`), and the spatial sort. The mirror's
+//! [`World::body_contacts`] is not kept by the device: [`GpuWorld::body_contacts`] gives them.
 
 use glam::DVec3;
 use tilth_dem::{ContactHistory, DeviceView, Engine, EngineError, World};
@@ -39,7 +43,9 @@ use crate::contact::{entry, jkr_curve_table, read_back, PairTable};
 use crate::device::GpuContext;
 use crate::error::GpuError;
 
+mod bodies;
 mod lists;
+use bodies::BodyLists;
 pub use lists::ListBuilds;
 use lists::{grow, ListBuild, RW};
 
@@ -61,8 +67,11 @@ const G_REACH: usize = 89;
 /// Flag bits.
 const FLAG_REBUILD: u32 = 1;
 const FLAG_OVERLAP: u32 = 2;
+const FLAG_BODY_OVERFLOW: u32 = 16;
 /// Storage buffers the step kernels bind.
-pub const STEP_STORAGE_BUFFERS: u32 = 13;
+pub const STEP_STORAGE_BUFFERS: u32 = 15;
+/// Storage buffers the tool kernels bind (`shaders/bodies.wgsl`).
+pub const BODY_STORAGE_BUFFERS: u32 = 15;
 /// Storage buffers the neighbour-build kernels bind (`shaders/lists.wgsl`).
 pub const LIST_STORAGE_BUFFERS: u32 = 15;
 
@@ -71,7 +80,19 @@ const STEP_WGSL: &str = concat!(
     include_str!("shaders/step.wgsl")
 );
 
+const BODIES_WGSL: &str = concat!(
+    include_str!("shaders/law.wgsl"),
+    include_str!("shaders/bodies.wgsl")
+);
+
 const KERNELS: [&str; 4] = ["kick_drift", "pair_forces", "wall_forces", "gather_kick"];
+/// The tool kernels, by index after [`KERNELS`] (4, 5) in [`GpuWorld::dispatch`].
+const BODY_KERNELS: [&str; 2] = ["body_forces", "part_loads"];
+const K_BODY_FORCES: usize = 4;
+const K_PART_LOADS: usize = 5;
+/// One step's forces and second half kick (and with the next drift: [`GpuWorld::run`]).
+const FORCES: [usize; 5] = [1, 2, K_BODY_FORCES, 3, K_PART_LOADS];
+const FORCES_AHEAD: [usize; 6] = [1, 2, K_BODY_FORCES, 3, K_PART_LOADS, 0];
 
 /// Threads per workgroup of the step kernels unless [`GpuWorld::with_workgroup`] says otherwise.
 pub const DEFAULT_WORKGROUP: u32 = 64;
@@ -99,6 +120,25 @@ struct Buffers {
     index_u: Option<wgpu::Buffer>,
     wcon_u: Option<wgpu::Buffer>,
     wcon_x: Option<wgpu::Buffer>,
+    /// Tools: each particle's candidates, and the candidates' rows, histories and outputs.
+    body_idx: Option<wgpu::Buffer>,
+    cand_u: Option<wgpu::Buffer>,
+    cand_hu: Option<wgpu::Buffer>,
+    cand_h: Option<wgpu::Buffer>,
+    cand_x: Option<wgpu::Buffer>,
+}
+
+/// The tool kernels' pipelines, layout and their fixed buffers (`shaders/bodies.wgsl`).
+struct BodyKernels {
+    pipelines: Vec<wgpu::ComputePipeline>,
+    layout: wgpu::BindGroupLayout,
+    mesh_f: wgpu::Buffer,
+    mesh_u: wgpu::Buffer,
+    frames: wgpu::Buffer,
+    loads: wgpu::Buffer,
+    params: wgpu::Buffer,
+    bind: Option<wgpu::BindGroup>,
+    lists: BodyLists,
 }
 
 /// Sizes of the uploaded lists.
@@ -134,6 +174,8 @@ pub struct GpuWorld {
     step_params: [u32; 8],
     /// The device's neighbour build.
     lists: ListBuild,
+    /// The moving bodies' kernels and candidate lists.
+    bodies: BodyKernels,
 }
 
 fn to_gpu(e: GpuError) -> EngineError {
@@ -145,8 +187,8 @@ fn to_gpu(e: GpuError) -> EngineError {
 
 impl GpuWorld {
     /// Moves `world` onto the device of `ctx`. Refused, with the reason, for what the device
-    /// backend does not run yet (moving bodies, sleeping particles) and for an adapter with too
-    /// few storage-buffer bindings.
+    /// backend does not run yet (sleeping particles, per-triangle tool forces) and for an
+    /// adapter with too few storage-buffer bindings.
     pub fn new(ctx: GpuContext, world: World) -> Result<Self, GpuError> {
         Self::with_workgroup(ctx, world, DEFAULT_WORKGROUP)
     }
@@ -168,9 +210,13 @@ impl GpuWorld {
             return Err(GpuError::Input(why));
         }
         let have = ctx.device.limits().max_storage_buffers_per_shader_stage;
-        if have < STEP_STORAGE_BUFFERS.max(LIST_STORAGE_BUFFERS) {
+        if have
+            < STEP_STORAGE_BUFFERS
+                .max(LIST_STORAGE_BUFFERS)
+                .max(BODY_STORAGE_BUFFERS)
+        {
             return Err(GpuError::Input(format!(
-                "the device allows {have} storage buffers per shader stage; the step kernels bind {STEP_STORAGE_BUFFERS}, the neighbour build {LIST_STORAGE_BUFFERS}"
+                "the device allows {have} storage buffers per shader stage; the step kernels bind {STEP_STORAGE_BUFFERS}, the neighbour build {LIST_STORAGE_BUFFERS}, the tool kernels {BODY_STORAGE_BUFFERS}"
             )));
         }
         let dev = &ctx.device;
@@ -198,6 +244,8 @@ impl GpuWorld {
             (10, false),
             (11, false),
             (13, false),
+            (14, true),
+            (15, true),
         ]
         .iter()
         .map(|&(b, r)| storage(b, r))
@@ -249,6 +297,7 @@ impl GpuWorld {
             });
         }
         let lists = ListBuild::new(dev, workgroup)?;
+        let bodies = BodyKernels::new(dev, &world, workgroup, storage)?;
         let table = PairTable::new(world.device_view().laws);
         let init = |label: &str, bytes: &[u8], usage: wgpu::BufferUsages| {
             dev.create_buffer_init(&wgpu::util::BufferInitDescriptor {
@@ -304,6 +353,7 @@ impl GpuWorld {
             workgroup,
             step_params: [0; 8],
             lists,
+            bodies,
         })
     }
 
@@ -351,8 +401,15 @@ impl GpuWorld {
             // end of the call): the next step's drift waits for it
             let check = self.host.device_energy_check_due();
             let ahead = !last && !check;
-            let kernels: &[usize] = if ahead { &[1, 2, 3, 0] } else { &[1, 2, 3] };
+            let kernels: &[usize] = if ahead { &FORCES_AHEAD } else { &FORCES };
+            self.bodies_before_forces(dt).map_err(to_gpu)?;
             let flags = self.dispatch(kernels).map_err(to_gpu)?;
+            if flags & FLAG_BODY_OVERFLOW != 0 {
+                return Err(to_gpu(GpuError::Input(format!(
+                    "a particle is within reach of more than {} triangles of one tool part: coarsen the mesh or run this world on the CPU",
+                    bodies::MAX_NEAR
+                ))));
+            }
             if flags & FLAG_OVERLAP != 0 {
                 // neither kick was made: the mirror diagnoses the drifted state
                 self.download().map_err(to_gpu)?;
@@ -397,6 +454,8 @@ impl GpuWorld {
         if flags & FLAG_REBUILD == 0 {
             return Ok(());
         }
+        // tool candidates refer to slots and were listed within a particle skin
+        self.bodies.lists.stale = true;
         let start = std::time::Instant::now();
         if self.lists.on_device
             && self.host.device_build_on_device()
@@ -426,17 +485,32 @@ impl GpuWorld {
                 label: Some("step"),
                 timestamp_writes: None,
             });
-            pass.set_bind_group(0, bind, &[]);
+            let body_bind = self.bodies.bind.as_ref();
             for &k in which {
                 let count = match k {
                     1 => self.counts.pairs,
                     2 => self.counts.walls,
+                    K_BODY_FORCES => self.bodies.lists.ncand,
+                    K_PART_LOADS => self.bodies.lists.nparts.min(1),
                     _ => self.counts.n,
                 };
                 if count == 0 {
                     continue;
                 }
+                if k >= K_BODY_FORCES {
+                    let Some(b) = body_bind else { continue };
+                    pass.set_bind_group(0, b, &[]);
+                    pass.set_pipeline(&self.bodies.pipelines[k - K_BODY_FORCES]);
+                    if k == K_PART_LOADS {
+                        pass.dispatch_workgroups(1, 1, 1);
+                    } else {
+                        let (gx, gy) = grid(count, self.workgroup);
+                        pass.dispatch_workgroups(gx, gy, 1);
+                    }
+                    continue;
+                }
                 let (gx, gy) = grid(count, self.workgroup);
+                pass.set_bind_group(0, bind, &[]);
                 pass.set_pipeline(&self.pipelines[k]);
                 pass.dispatch_workgroups(gx, gy, 1);
             }
@@ -474,6 +548,9 @@ impl GpuWorld {
     fn upload(&mut self, dt: f64) -> Result<(), GpuError> {
         let v = self.host.device_view();
         let up = Upload::new(&v, dt);
+        // the tool candidates, built from the mirror's positions for the next force evaluation
+        let t = self.host.time() + dt;
+        self.bodies.lists.build(&mut self.host, t);
         let dev = &self.ctx.device;
         let q = &self.ctx.queue;
         let mut grown = self.bind.is_none();
@@ -506,19 +583,131 @@ impl GpuWorld {
         put_data(&mut b.index_u, "index", bytemuck::cast_slice(&up.index_u))?;
         put_data(&mut b.wcon_u, "walls u32", bytemuck::cast_slice(&up.wcon_u))?;
         put_data(&mut b.wcon_x, "walls f64", cast(&up.wcon_x))?;
+        let bl = &self.bodies.lists;
+        put_data(
+            &mut b.body_idx,
+            "tool candidates by particle",
+            bytemuck::cast_slice(&bl.body_idx),
+        )?;
+        put_data(
+            &mut b.cand_u,
+            "tool candidates",
+            bytemuck::cast_slice(&bl.cand_u),
+        )?;
+        put_data(
+            &mut b.cand_hu,
+            "tool histories u32",
+            bytemuck::cast_slice(&bl.cand_hu),
+        )?;
+        put_data(&mut b.cand_h, "tool histories f64", cast(&bl.cand_h))?;
         // every pair's outputs are written by `pair_forces` before `gather_kick` reads them
         put(&mut b.pairs_x, "pairs f64", up.counts.pairs * PX * 8, None)?;
+        // every candidate's outputs are written by `body_forces` before they are read
+        put(
+            &mut b.cand_x,
+            "tool outputs",
+            bl.ncand * bodies::CX * 8,
+            None,
+        )?;
         q.write_buffer(&self.params, 0, bytemuck::cast_slice(&up.params));
+        let bk = &self.bodies;
+        q.write_buffer(
+            &bk.loads,
+            0,
+            bytemuck::cast_slice(&bk.lists.loads_of(&self.host)),
+        );
+        let bparams: [u32; 8] = [
+            bk.lists.ncand as u32,
+            up.counts_nm,
+            bk.lists.near_base,
+            bk.lists.vt_off_base,
+            bk.lists.vt_list_base,
+            bk.lists.part_base,
+            bk.lists.nparts as u32,
+            bk.lists.ntri,
+        ];
+        q.write_buffer(&bk.params, 0, bytemuck::cast_slice(&bparams));
         if grown {
             self.step_bind();
             self.lists.bind = None;
         }
+        self.body_bind();
         self.step_params = up.params;
         self.lists.bases = up.bases;
         self.counts = up.counts;
         self.dt = Some(dt);
         self.host_stale = true;
         Ok(())
+    }
+
+    /// Before the forces of a step: the tool candidates rebuilt when due (the state written
+    /// back to the mirror, the lists built there and everything uploaded again), and the
+    /// bodies' frames of the step's force time.
+    fn bodies_before_forces(&mut self, dt: f64) -> Result<(), GpuError> {
+        if !self.bodies.lists.on {
+            return Ok(());
+        }
+        let t = self.host.time() + dt;
+        if self.bodies.lists.due(&self.host, t) {
+            self.download()?;
+            self.upload(dt)?;
+        }
+        let bl = &mut self.bodies.lists;
+        bl.write_frames(&self.host, t, dt);
+        self.ctx
+            .queue
+            .write_buffer(&self.bodies.frames, 0, bytemuck::cast_slice(&bl.frames));
+        Ok(())
+    }
+
+    /// Makes the tool kernels' bind group over the present buffers.
+    fn body_bind(&mut self) {
+        let b = &self.bufs;
+        let k = &self.bodies;
+        self.bodies.bind = Some(
+            self.ctx
+                .device
+                .create_bind_group(&wgpu::BindGroupDescriptor {
+                    label: Some("tools"),
+                    layout: &k.layout,
+                    entries: &[
+                        entry(0, &self.pair_f),
+                        entry(1, &self.pair_u),
+                        entry(2, &self.curve),
+                        entry(3, buf(&b.globals)),
+                        entry(4, buf(&b.state)),
+                        entry(5, buf(&b.konst)),
+                        entry(6, &k.mesh_f),
+                        entry(7, &k.mesh_u),
+                        entry(8, &k.frames),
+                        entry(9, buf(&b.cand_u)),
+                        entry(10, buf(&b.cand_hu)),
+                        entry(11, buf(&b.cand_h)),
+                        entry(12, buf(&b.cand_x)),
+                        entry(13, &self.flags),
+                        entry(14, &k.loads),
+                        entry(15, &k.params),
+                    ],
+                }),
+        );
+    }
+
+    /// The particles in contact with a tool at the last force evaluation (as
+    /// [`World::body_contacts`] gives them on the CPU; the mirror's own list is not kept up
+    /// to date by the device).
+    pub fn body_contacts(&mut self) -> Result<Vec<tilth_dem::bodies::BodyContact>, GpuError> {
+        let bl = &self.bodies.lists;
+        if bl.ncand == 0 {
+            return Ok(Vec::new());
+        }
+        let cx = read_back::<f64>(&self.ctx, buf(&self.bufs.cand_x), bl.ncand * bodies::CX)?;
+        Ok(bl.touching(&cx))
+    }
+
+    /// The tool candidate builds made so far (each at a neighbour build or when a tool moved
+    /// too far since the last; module notes of `world/bodies.rs`).
+    pub fn body_candidate_builds(&self) -> u64 {
+        self.bodies.lists.builds
     }
 
     /// Makes the step's bind group over the present buffers.
@@ -545,6 +734,8 @@ impl GpuWorld {
                         entry(11, &self.flags),
                         entry(12, &self.params),
                         entry(13, buf(&b.pairs_h)),
+                        entry(14, buf(&b.body_idx)),
+                        entry(15, buf(&b.cand_x)),
                     ],
                 }),
         );
@@ -625,6 +816,14 @@ impl GpuWorld {
             *x = DVec3::new(state[o], state[o + 1], state[o + 2]);
         }
         self.host.device_lists_written();
+        let bl = &self.bodies.lists;
+        if bl.on {
+            let b = &self.bufs;
+            let loads = read_back::<f64>(&self.ctx, &self.bodies.loads, bl.nparts * bodies::LD)?;
+            let hu = read_back::<u32>(&self.ctx, buf(&b.cand_hu), bl.ncand * bodies::CHU)?;
+            let hf = read_back::<f64>(&self.ctx, buf(&b.cand_h), bl.ncand * bodies::CHF)?;
+            bl.write_back(&mut self.host, &loads, &hu, &hf);
+        }
         let s = self.host.device_state_mut();
         let v3 = |a: &[f64], k: usize| DVec3::new(a[k], a[k + 1], a[k + 2]);
         for w in s.walls.iter_mut() {
@@ -647,6 +846,111 @@ impl GpuWorld {
     }
 }
 
+impl BodyKernels {
+    /// The tool kernels and the static tables of `world`'s bodies.
+    fn new(
+        dev: &wgpu::Device,
+        world: &World,
+        workgroup: u32,
+        storage: impl Fn(u32, bool) -> wgpu::BindGroupLayoutEntry,
+    ) -> Result<BodyKernels, GpuError> {
+        let lists = BodyLists::new(world)?;
+        let read_only = [0u32, 1, 2, 3, 4, 5, 6, 7, 8, 9];
+        let mut entries: Vec<wgpu::BindGroupLayoutEntry> = (0..15u32)
+            .map(|b| storage(b, read_only.contains(&b)))
+            .collect();
+        entries.push(wgpu::BindGroupLayoutEntry {
+            binding: 15,
+            visibility: wgpu::ShaderStages::COMPUTE,
+            ty: wgpu::BindingType::Buffer {
+                ty: wgpu::BufferBindingType::Uniform,
+                has_dynamic_offset: false,
+                min_binding_size: None,
+            },
+            count: None,
+        });
+        let scope = dev.push_error_scope(wgpu::ErrorFilter::Validation);
+        let layout = dev.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("tools"),
+            entries: &entries,
+        });
+        let pipeline_layout = dev.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("tools"),
+            bind_group_layouts: &[Some(&layout)],
+            immediate_size: 0,
+        });
+        let module = dev.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("bodies.wgsl"),
+            source: wgpu::ShaderSource::Wgsl(BODIES_WGSL.into()),
+        });
+        let pipelines = BODY_KERNELS
+            .iter()
+            .map(|name| {
+                dev.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                    label: Some(name),
+                    layout: Some(&pipeline_layout),
+                    module: &module,
+                    entry_point: Some(name),
+                    compilation_options: wgpu::PipelineCompilationOptions {
+                        constants: &[("WORKGROUP", workgroup as f64)],
+                        ..Default::default()
+                    },
+                    cache: None,
+                })
+            })
+            .collect();
+        if let Some(e) = pollster::block_on(scope.pop()) {
+            return Err(GpuError::Kernel {
+                kernel: "tools",
+                reason: e.to_string(),
+            });
+        }
+        let init = |label: &str, bytes: &[u8], usage: wgpu::BufferUsages| {
+            // a binding may not be empty
+            let bytes = if bytes.is_empty() {
+                &[0u8; 32][..]
+            } else {
+                bytes
+            };
+            dev.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some(label),
+                contents: bytes,
+                usage,
+            })
+        };
+        let u = wgpu::BufferUsages::STORAGE;
+        let mesh_f = init("tool meshes f64", bytemuck::cast_slice(&lists.mesh_f), u);
+        let mesh_u = init("tool meshes u32", bytemuck::cast_slice(&lists.mesh_u), u);
+        let frames = init(
+            "tool frames",
+            bytemuck::cast_slice(&lists.frames),
+            u | wgpu::BufferUsages::COPY_DST,
+        );
+        let loads = init(
+            "tool loads",
+            bytemuck::cast_slice(&vec![0.0f64; lists.nparts.max(1) * bodies::LD]),
+            RW,
+        );
+        let params = dev.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("tool params"),
+            size: 32,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        Ok(BodyKernels {
+            pipelines,
+            layout,
+            mesh_f,
+            mesh_u,
+            frames,
+            loads,
+            params,
+            bind: None,
+            lists,
+        })
+    }
+}
+
 /// A buffer that [`GpuWorld::upload`] has made.
 fn buf(o: &Option<wgpu::Buffer>) -> &wgpu::Buffer {
     o.as_ref().expect("made by the first upload")
@@ -664,6 +968,8 @@ struct Upload {
     wcon_x: Vec<f64>,
     params: [u32; 8],
     counts: Counts,
+    /// Number of materials.
+    counts_nm: u32,
     bases: lists::GlobalBases,
 }
 
@@ -818,6 +1124,7 @@ impl Upload {
             wcon_x,
             params,
             bases,
+            counts_nm: nm as u32,
             counts: Counts {
                 n,
                 pairs: npairs,

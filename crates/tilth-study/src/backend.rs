@@ -1,10 +1,13 @@
 //! The engine a phase of the study runs on ([`Backend`], `[performance] backend`): the CPU
-//! [`World`], or the GPU's [`tilth_dem_gpu::GpuWorld`] where it can run the phase (spheres and
-//! walls, no tools, no sleeping particles: the bed's settling). A phase the GPU backend cannot
-//! run stays on the CPU, and the progress line says why.
+//! [`World`], or the GPU's [`tilth_dem_gpu::GpuWorld`] where it can run the phase (spheres,
+//! walls and moving mesh tools, without sleeping particles or per-triangle tool forces: the
+//! bed's settling and relaxation, and a tillage world such as [`tillage_world`] makes). A phase
+//! the GPU backend cannot run stays on the CPU, and the progress line says why.
 
-use crate::bed::progress;
+use crate::bed::{progress, Bed};
+use crate::run::RunError;
 pub use crate::scenario::Backend;
+use crate::Scenario;
 use tilth_dem::{Engine, EngineError, World};
 
 /// `world` on `backend` for the phase `what` (named in the progress line).
@@ -25,4 +28,25 @@ pub fn engine(world: World, backend: Backend, what: &str) -> Result<Box<dyn Engi
     Ok(Box::new(
         tilth_dem_gpu::GpuWorld::new(ctx, world).map_err(fail)?,
     ))
+}
+
+/// The world of a run's tillage phase at t = 0, as a fresh run builds it: the scenario's bin,
+/// walls and explicit particles, `bed` (already relaxed) when given, and the tools as moving
+/// bodies (recording per-triangle forces when `output.vtk` is on). For stepping a tillage on
+/// either backend through [`engine`] (the bench's GPU tillage cases, the backends' tests).
+pub fn tillage_world(s: &Scenario, bed: Option<&Bed>) -> Result<World, RunError> {
+    let mut world = crate::build::world(s)?;
+    if let Some(bed) = bed {
+        let material = s
+            .bed
+            .as_ref()
+            .map_or(bed.material.as_str(), |b| b.material.as_str());
+        bed.add_to(&mut world, crate::build::material_index(s, material))?;
+    }
+    let tools = crate::tools::build(s).map_err(|e| RunError::Invalid(e.to_string()))?;
+    for mut b in tools.bodies {
+        b.record_triangle_forces = s.output.vtk;
+        world.add_body(b)?;
+    }
+    Ok(world)
 }

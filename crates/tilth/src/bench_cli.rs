@@ -1,8 +1,9 @@
 //! `tilth bench` — the standard performance cases of `tilth_dem::bench` (SPEC §9), and
 //! `tiller`: the rotary tiller of the shipped `default` scenario cutting its reduced bin (bed
 //! made and relaxed first, not timed; no files but a scratch directory). Prints per case: case,
-//! particles, steps, threads, wall_s, particle_steps_per_s. `--backend gpu` runs the settle
-//! cases on `tilth_dem_gpu::GpuWorld` (issue 15).
+//! particles, steps, threads, wall_s, particle_steps_per_s. `--backend gpu` runs the cases on
+//! `tilth_dem_gpu::GpuWorld` (issue 15); there `tiller` and `paper-cut` step the scenario's
+//! tillage world (bed relaxed, tools added, as a run builds it) without the run's sensors.
 
 use tilth_dem::bench::{self, BenchCase, BenchResult};
 
@@ -32,9 +33,10 @@ pub struct BenchArgs {
     /// In text format, also print each case's wall time per stage of the step.
     #[arg(long)]
     profile: bool,
-    /// Engine backend: cpu, or gpu (the settle cases only: the device backend does not run
-    /// tools yet; the adapter is chosen by WGPU_BACKEND, Vulkan by default, and
-    /// WGPU_ADAPTER_NAME).
+    /// Engine backend: cpu, or gpu (the adapter is chosen by WGPU_BACKEND, Vulkan by default,
+    /// and WGPU_ADAPTER_NAME). On the GPU, `tiller` and `paper-cut` time the tillage world's
+    /// steps without the run's sensors, with sleeping particles off (the device does not run
+    /// them).
     #[arg(long, default_value = "cpu")]
     backend: String,
 }
@@ -50,13 +52,7 @@ pub fn run(args: BenchArgs) -> anyhow::Result<()> {
         }
     };
     let paper_relax = args.case == "paper-relax";
-    if gpu && matches!(args.case.as_str(), "tiller" | "paper-cut") {
-        return Err(crate::error::input(format!(
-            "--case = {} cannot run with --backend gpu: the GPU backend runs spheres and walls, not yet tools (issue 15, milestone 3); its cases are settle-hertz, settle-jkr, settle-jkr-edem (all = these three) and paper-relax",
-            args.case
-        )));
-    }
-    let tiller = !gpu && matches!(args.case.as_str(), "all" | "tiller");
+    let tiller = matches!(args.case.as_str(), "all" | "tiller");
     let paper_cut = args.case == "paper-cut";
     let cases: Vec<BenchCase> = if args.case == "all" {
         BenchCase::ALL.to_vec()
@@ -126,6 +122,8 @@ pub fn run(args: BenchArgs) -> anyhow::Result<()> {
     for (_, name) in scenario_cases.iter().filter(|c| c.0) {
         let bed = || args.paper_bed.clone().unwrap_or_else(paper_bed_path);
         let r = match *name {
+            "tiller" if gpu => gpu_tillage_case("tiller", "default", None, args.steps)?,
+            "paper-cut" if gpu => gpu_tillage_case("paper-cut", "paper", Some(&bed()), args.steps)?,
             "tiller" => tiller_case(args.threads, args.steps)?,
             "paper-cut" => paper_cut_case(args.threads, args.steps, &bed())?,
             _ => paper_relax_case(args.threads, args.steps, &bed(), gpu)?,
@@ -211,6 +209,48 @@ fn paper_cut_case(
         b.file = Some(bed.display().to_string());
     }
     scenario_case("paper-cut", s, threads, steps)
+}
+
+/// `tiller` or `paper-cut` on the GPU backend: the shipped scenario `scenario`'s bed (made, or
+/// for paper-cut the file `bed`, made there first when missing) relaxed as a run relaxes it,
+/// its tillage world (`tilth_study::backend::tillage_world`: the tools added), one step on the
+/// CPU (set-up), then `steps` steps from there on the device, timed (the upload included).
+/// Without the run's sensors and outputs, and with sleeping particles off; the step is the
+/// scenario's fraction of the Rayleigh step. Not timed: the bed, the relaxation, the set-up.
+fn gpu_tillage_case(
+    name: &str,
+    scenario: &str,
+    bed: Option<&std::path::Path>,
+    steps: u64,
+) -> anyhow::Result<BenchResult> {
+    struct Quiet;
+    impl tilth_study::run::Observer for Quiet {
+        fn message(&mut self, _: &str) {}
+        fn progress(&mut self, _: &tilth_study::run::Progress) {}
+    }
+    let fail = |e: &dyn std::fmt::Display| anyhow::anyhow!("bench case {name} (gpu): {e}");
+    let mut s = crate::run_cli::load_scenario(scenario)?;
+    s.threads = 1;
+    s.output.vtk = false;
+    s.performance.sleep = None;
+    let made = match bed {
+        Some(path) => {
+            ensure_paper_bed(&s, path)?;
+            tilth_study::bed::Bed::load(path).map_err(|e| fail(&e))?
+        }
+        None => tilth_study::bed::make(&s, tilth_study::bed::SettleFriction::Auto)
+            .map_err(|e| fail(&e))?,
+    };
+    let relaxed = tilth_study::relax::relax(&s, &made, &mut Quiet).map_err(|e| fail(&e))?;
+    let mut world =
+        tilth_study::backend::tillage_world(&s, Some(&relaxed)).map_err(|e| fail(&e))?;
+    let ts = world
+        .time_step(s.time.step_fraction)
+        .map_err(|e| fail(&e))?;
+    world.step(ts.dt).map_err(|e| fail(&e))?;
+    world.reset_profile();
+    let mut engine = on_gpu(name, world)?;
+    bench::time_engine(name, &mut engine, ts.dt, steps, 1).map_err(|e| fail(&e))
 }
 
 /// Makes the paper's bed into `bed` once (long), unless it is there.

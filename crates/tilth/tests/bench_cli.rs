@@ -93,11 +93,19 @@ fn bad_bench_arguments_exit_with_code_2_and_name_the_option() {
         err.contains("--backend") && err.contains("cpu or gpu"),
         "{err}"
     );
-    // the GPU backend has no tools yet: the tool cases are refused before any device is opened
-    let out = tilth(&["bench", "--backend", "gpu", "--case", "paper-cut"]);
+    // the tool cases run on the GPU backend too (issue 15, milestone 3): their arguments are
+    // checked before any bed is made or device opened
+    let out = tilth(&[
+        "bench",
+        "--backend",
+        "gpu",
+        "--case",
+        "tiller",
+        "--steps",
+        "0",
+    ]);
     assert_eq!(out.status.code(), Some(2));
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains("paper-cut") && err.contains("tools"), "{err}");
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--steps"));
     // `tilth run` and `tilth bed make` take the same backends
     for args in [
         &["run", "tiny", "--backend", "tpu"][..],

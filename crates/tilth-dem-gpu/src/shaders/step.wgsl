@@ -45,6 +45,9 @@ const G_REACH: u32 = 89u;
 // flags[0] bits
 const FLAG_REBUILD: u32 = 1u;
 const FLAG_OVERLAP: u32 = 2u;
+// a particle within reach of more triangles of one part than bodies.wgsl holds
+const FLAG_BODY_OVERFLOW: u32 = 16u;
+const CX: u32 = 24u;
 
 struct StepParams {
     n: u32,
@@ -71,6 +74,10 @@ struct StepParams {
 @group(0) @binding(11) var<storage, read_write> flags: array<atomic<u32>>;
 @group(0) @binding(12) var<uniform> params: StepParams;
 @group(0) @binding(13) var<storage, read_write> pairs_h: array<f64>;
+// the tool candidates of each particle (offsets n + 1 | candidate indices, in list order) and
+// what each contributed (bodies.wgsl `body_forces`)
+@group(0) @binding(14) var<storage, read> body_idx: array<u32>;
+@group(0) @binding(15) var<storage, read> cand_x: array<f64>;
 
 fn thread_index(gid: vec3<u32>, nwg: vec3<u32>) -> u32 {
     return gid.y * (nwg.x * WORKGROUP) + gid.x;
@@ -121,7 +128,7 @@ fn set_wx3(base: u32, v: vec3<f64>) {
 }
 
 fn overlap_seen() -> bool {
-    return (atomicLoad(&flags[0]) & FLAG_OVERLAP) != 0u;
+    return (atomicLoad(&flags[0]) & (FLAG_OVERLAP | FLAG_BODY_OVERFLOW)) != 0u;
 }
 
 // The first half kick with the velocity prediction (integrate.rs `kick_predict_one`), the
@@ -310,7 +317,7 @@ fn wall_forces(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workg
 }
 
 // A particle's forces in a fixed order: its pairs as j (ascending pair index), then its own
-// row (i), then its walls in list order; the rolling clamp |τ_roll| ≤ I|ω|/dt
+// row (i), then its walls in list order, then its tool candidates in list order; the rolling clamp |τ_roll| ≤ I|ω|/dt
 // (forces.rs `clamp_rolling`); the second half kick (integrate.rs `kick_one`).
 @compute @workgroup_size(WORKGROUP)
 fn gather_kick(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>) {
@@ -358,6 +365,18 @@ fn gather_kick(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workg
             t = t + wx3(o + 3u);
             rl = rl + wx3(o + 6u);
             ei = ei + wcon_x[o + 9u];
+        }
+    }
+    // its tool candidates in list order (body, part), each the sum over its patches
+    // (bodies.rs `body_forces`)
+    let cands = params.n + 1u;
+    for (var e = body_idx[i]; e < body_idx[i + 1u]; e = e + 1u) {
+        let o = body_idx[cands + e] * CX;
+        if cand_x[o + 19u] != 0.0lf {
+            f = f + vec3<f64>(cand_x[o], cand_x[o + 1u], cand_x[o + 2u]);
+            t = t + vec3<f64>(cand_x[o + 3u], cand_x[o + 4u], cand_x[o + 5u]);
+            rl = rl + vec3<f64>(cand_x[o + 6u], cand_x[o + 7u], cand_x[o + 8u]);
+            ei = ei + cand_x[o + 9u];
         }
     }
     let k = i * KN;

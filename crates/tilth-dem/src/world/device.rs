@@ -14,6 +14,7 @@
 //! [`World::device_lists_mut`] (then [`World::device_lists_written`]).
 
 use super::World;
+use crate::bodies::{Body, SavedBodies};
 use crate::diagnostics::Diagnosis;
 use crate::domain::Domain;
 use crate::neighbours::image_shifts;
@@ -130,10 +131,10 @@ pub struct DeviceState<'a> {
 impl World {
     /// Whether a device backend can run this world today, or what it lacks.
     pub fn device_unsupported(&self) -> Option<String> {
-        if !self.bodies.is_empty() {
+        if let Some(b) = self.bodies.iter().find(|b| b.record_triangle_forces) {
             return Some(format!(
-                "{} moving bodies (tools): the device backend runs spheres and walls only (issue 15, milestone 3 adds tools)",
-                self.bodies.len()
+                "body '{}' records per-triangle forces (record_triangle_forces, the ParaView frames of `output.vtk`): not on the device backend",
+                b.name
             ));
         }
         if self.config.sleep.is_some() {
@@ -368,5 +369,79 @@ impl World {
     /// written list, as a CPU build chooses them.
     pub fn device_lists_written(&mut self) {
         self.neighbours.choose_blocks();
+    }
+
+    /// The tool-contact histories of the last force evaluation and the parts' work, as a
+    /// checkpoint keeps them ([`SavedBodies`]: the candidates with a touched patch, in the
+    /// order body, slot, part). A device backend reads them when it uploads (through their
+    /// serde form, whose fields are those of `bodies.rs` `Candidate`). After a restore, or once
+    /// bodies were added, the mirror's candidate lists are built first (at the present
+    /// positions, carrying the restored histories over), as its next step would.
+    pub fn device_saved_bodies(&mut self) -> SavedBodies {
+        if !self.bodies.is_empty() {
+            self.device_body_lists();
+        }
+        self.body_contacts.save(&self.bodies)
+    }
+
+    /// Gives the mirror the tool-contact histories a device evaluated (in the form and order
+    /// of [`World::device_saved_bodies`]; the work in `saved` is not applied, the bodies'
+    /// own is kept): its candidate lists are rebuilt at the present positions carrying them
+    /// over, so that a checkpoint keeps them and the next CPU step continues from them.
+    pub fn device_load_saved_bodies(&mut self, saved: SavedBodies) {
+        if self.bodies.is_empty() {
+            return;
+        }
+        self.body_contacts.load(saved);
+        self.device_body_lists();
+    }
+
+    /// Builds the mirror's tool candidate lists when they are due or were invalidated (the
+    /// CPU's `BodyContacts::update` at the present time and positions).
+    fn device_body_lists(&mut self) {
+        if self.body_contacts.skin == 0.0 {
+            self.body_contacts.skin = self.config.body_skin.unwrap_or(2.5 * self.skin);
+        }
+        let shifts = image_shifts(&self.config.domain);
+        let p = &self.particles;
+        let k = crate::forces::Kernel {
+            pos: &p.pos,
+            vel: &p.vel_pred,
+            omega: &p.omega,
+            radius: &p.radius,
+            mass: &p.mass,
+            inertia: &p.inertia,
+            material: &p.material,
+            laws: self.materials.laws(),
+            reach: &self.reach,
+            bond_needed: &self.bond_needed,
+            nm: self.materials.len(),
+            shifts: &shifts,
+            dt: 0.0,
+            overlap_limit: self.config.max_overlap_fraction,
+            geometry_overlap_limit: self.config.max_geometry_overlap_fraction,
+            sleep: None,
+        };
+        let par = self.config.threads > 1;
+        self.body_contacts
+            .update(&k, &p.id, &self.bodies, self.time, 0.5 * self.skin, par);
+    }
+
+    /// The moving bodies, for a device to write their loads back (`force`, `torque`, `power`,
+    /// `work` of each part), without marking the world changed.
+    pub fn device_bodies_mut(&mut self) -> &mut [Body] {
+        &mut self.bodies
+    }
+
+    /// The skin of the particle–body candidate lists (m): `body_skin`, by default 2.5 × the
+    /// particle skin, as the CPU's candidate build uses it.
+    pub fn device_body_skin(&self) -> f64 {
+        self.config.body_skin.unwrap_or(2.5 * self.skin)
+    }
+
+    /// Allowed particle–body overlap as a fraction of the radius
+    /// (`max_geometry_overlap_fraction`).
+    pub fn device_geometry_overlap_limit(&self) -> f64 {
+        self.config.max_geometry_overlap_fraction
     }
 }

@@ -1,0 +1,396 @@
+//! Moving mesh tools on the GPU against the CPU engine (issue 15, milestone 3): a small, busy
+//! bed (two soils, EDEM and hysteretic JKR, soil–steel Hertz with linear cohesion V2 and V1,
+//! CDT rolling, a floor and side walls, a periodic axis) cut by a rotor of two subdivided box
+//! blades (faces, edges and corners: every rule of the sphere–mesh contact reduction) that
+//! turns about a vertical axis and travels; the candidate lists are rebuilt at the neighbour
+//! builds and by the rotor's motion. The particle state and the parts' loads and work are
+//! compared with the 1-thread CPU engine after 1 and 200 steps; runs, workgroup sizes and a GPU
+//! checkpoint/resume are bit-identical. On a machine without an adapter the tests say why and
+//! skip, except under `CI=true`, where they fail (`tilth_dem_gpu::context_or_skip`).
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use tilth_dem::bodies::{Body, BodyPart};
+use tilth_dem::{
+    CohesionArea, DVec3, Domain, Interaction, JkrVariant, LinearCohesion, Material, MaterialTable,
+    NormalModel, RollingModel, Wall, World, WorldConfig,
+};
+use tilth_dem_gpu::{context_or_skip, GpuWorld};
+use tilth_geom::{shapes, MotionSchedule, MotionSegment, Pose};
+
+const SOIL: Material = Material {
+    density: 1850.0,
+    poisson: 0.38,
+    shear_modulus: 1.0e7,
+};
+const STEEL: Material = Material {
+    density: 7850.0,
+    poisson: 0.3,
+    shear_modulus: 7.0e10,
+};
+
+fn interaction(normal: NormalModel, cohesion: Option<LinearCohesion>) -> Interaction {
+    Interaction {
+        restitution: 0.35,
+        static_friction: 0.45,
+        rolling_friction: 0.2,
+        normal,
+        cohesion,
+        rolling: RollingModel::Cdt,
+    }
+}
+
+/// The rotor: two box blades (8 × 3.8 × 16 mm, faces cut into ≤ 2 mm triangles) at 4–12 mm
+/// from the axis on either side, the second 5.2 mm thick and turned by 0.4 rad about the axis
+/// and tilted by 0.3 rad, in the body frame (origin on the
+/// axis, at the floor).
+fn blades() -> Vec<BodyPart> {
+    let half = DVec3::new(0.004, 0.0019, 0.008);
+    let a = shapes::cuboid("blade_a", DVec3::new(0.008, 0.0, 0.012), half, 0.002).unwrap();
+    let b = shapes::cuboid(
+        "blade_b",
+        DVec3::new(-0.008, 0.0, 0.010),
+        DVec3::new(0.004, 0.0026, 0.008),
+        0.002,
+    )
+    .unwrap()
+    .transformed(&Pose::new(
+        tilth_geom::DQuat::from_rotation_z(0.4) * tilth_geom::DQuat::from_rotation_x(0.3),
+        DVec3::ZERO,
+    ));
+    vec![
+        BodyPart::new("blade_a", a, 2),
+        BodyPart::new("blade_b", b, 2),
+    ]
+}
+
+/// The rotor as a body: 40 rad/s about the vertical axis through `placement`, travelling at
+/// 0.1 m/s along x (so that the candidate lists are rebuilt by its motion several times in
+/// 200 steps); the torques are taken about the axis.
+fn rotor(placement: DVec3) -> Body {
+    let schedule = MotionSchedule::new(vec![
+        MotionSegment::rotation(0.0, 1.0, DVec3::new(0.0, 0.0, 40.0), DVec3::ZERO),
+        MotionSegment::translation(0.0, 1.0, DVec3::new(0.1, 0.0, 0.0)),
+    ])
+    .unwrap();
+    let mut body = Body::new("rotor", blades(), schedule, placement);
+    body.include_rolling_in_loads = true;
+    body
+}
+
+/// 8 × 5 × 6 soil spheres (R = 2 mm, −10 %, two soils alternating) on a jittered lattice of
+/// spacing 1.97 R̄, with random velocities up to 0.15 m/s and spins up to 30 rad/s, in a bin
+/// periodic in x with a floor and side walls, less the spheres that would overlap a blade by
+/// more than 8 % of their radius; the rotor stands in the middle. Soil–soil EDEM JKR, the two soils hysteretic JKR, soil 0–steel
+/// Hertz with linear cohesion V2, soil 1–steel with V1 (a 60 µm skin, sorted every 3 builds).
+fn bed() -> (World, f64) {
+    let jkr = |variant| NormalModel::Jkr {
+        surface_energy: 61.55,
+        variant,
+    };
+    let cohesion = |area| {
+        Some(LinearCohesion {
+            energy_density: 5.0e5,
+            area,
+        })
+    };
+    let table = MaterialTable::new(
+        &[SOIL, SOIL, STEEL],
+        &[
+            ((0, 0), interaction(jkr(JkrVariant::Edem), None)),
+            ((1, 1), interaction(jkr(JkrVariant::Edem), None)),
+            ((0, 1), interaction(jkr(JkrVariant::Hysteretic), None)),
+            (
+                (0, 2),
+                interaction(NormalModel::Hertz, cohesion(CohesionArea::V2)),
+            ),
+            (
+                (1, 2),
+                interaction(NormalModel::Hertz, cohesion(CohesionArea::V1)),
+            ),
+            ((2, 2), interaction(NormalModel::Hertz, None)),
+        ],
+    )
+    .unwrap();
+    let r = 0.002;
+    let a = 1.97 * r;
+    let n = [8usize, 5, 6];
+    let lx = n[0] as f64 * a;
+    let ly = n[1] as f64 * a;
+    let d = Domain::new(DVec3::ZERO, DVec3::new(lx, ly, 0.06), [true, false, false]).unwrap();
+    let mut c = WorldConfig::new(d);
+    c.skin = Some(60e-6);
+    c.sort_every = 3;
+    let mut w = World::new(c, table).unwrap();
+    for wall in Wall::bin(DVec3::ZERO, DVec3::new(lx, ly, 0.06), 2, false).unwrap() {
+        if wall.name == "floor" || wall.name.starts_with("wall_y") {
+            w.add_wall(wall).unwrap();
+        }
+    }
+    let placement = DVec3::new(0.5 * lx, 0.5 * ly, 0.0);
+    let body = rotor(placement);
+    let near_blade = |x: DVec3, radius: f64| {
+        body.parts
+            .iter()
+            .any(|p| p.mesh.nearest(x - placement, 0.92 * radius).is_some())
+    };
+    let mut rng = ChaCha8Rng::seed_from_u64(15);
+    let mut k = 0;
+    for z in 0..n[2] {
+        for y in 0..n[1] {
+            for x in 0..n[0] {
+                let p = DVec3::new(
+                    (x as f64 + 0.5) * a,
+                    (y as f64 + 0.5) * a,
+                    (z as f64 + 0.5) * a,
+                ) + 0.02 * r * DVec3::new(rng.gen(), rng.gen(), rng.gen());
+                let radius = r * rng.gen_range(0.9..1.0);
+                if near_blade(p, radius) {
+                    continue;
+                }
+                w.add_particle(p, radius, k % 2).unwrap();
+                k += 1;
+            }
+        }
+    }
+    let p = w.particles_mut();
+    for i in 0..p.len() {
+        let u = |rng: &mut ChaCha8Rng| DVec3::new(rng.gen(), rng.gen(), rng.gen()) - 0.5;
+        p.vel[i] = 0.3 * u(&mut rng);
+        p.omega[i] = 60.0 * u(&mut rng);
+    }
+    w.add_body(body).unwrap();
+    let dt = w.time_step(0.05).unwrap().dt;
+    (w, dt)
+}
+
+/// Per particle (ordered by id): position, velocity, ω, force, torque.
+fn state(w: &World) -> Vec<[DVec3; 5]> {
+    let p = w.particles();
+    let mut v: Vec<(u32, [DVec3; 5])> = (0..p.len())
+        .map(|i| {
+            (
+                p.id[i],
+                [p.pos[i], p.vel[i], p.omega[i], p.force[i], p.torque[i]],
+            )
+        })
+        .collect();
+    v.sort_by_key(|e| e.0);
+    v.into_iter().map(|e| e.1).collect()
+}
+
+/// The largest difference of each quantity over the particles, relative to its largest
+/// magnitude: [position, velocity, ω, force, torque].
+fn relative_errors(a: &World, b: &World) -> [f64; 5] {
+    let (sa, sb) = (state(a), state(b));
+    assert_eq!(sa.len(), sb.len());
+    let mut out = [0.0; 5];
+    for (q, o) in out.iter_mut().enumerate() {
+        let scale = sb.iter().map(|s| s[q].length()).fold(0.0, f64::max);
+        let diff = sa
+            .iter()
+            .zip(&sb)
+            .map(|(x, y)| (x[q] - y[q]).length())
+            .fold(0.0, f64::max);
+        *o = diff / scale;
+    }
+    out
+}
+
+/// The largest relative difference of each part load over the parts: [force, torque, power,
+/// work], relative to the largest magnitude of that load over the parts.
+fn load_errors(a: &World, b: &World) -> [f64; 4] {
+    let parts = |w: &World| -> Vec<[f64; 8]> {
+        w.bodies()
+            .iter()
+            .flat_map(|b| b.parts.iter())
+            .map(|p| {
+                [
+                    p.force.x, p.force.y, p.force.z, p.torque.x, p.torque.y, p.torque.z, p.power,
+                    p.work,
+                ]
+            })
+            .collect()
+    };
+    let (pa, pb) = (parts(a), parts(b));
+    assert_eq!(pa.len(), pb.len());
+    let groups: [&[usize]; 4] = [&[0, 1, 2], &[3, 4, 5], &[6], &[7]];
+    let mut out = [0.0; 4];
+    for (g, o) in groups.iter().zip(out.iter_mut()) {
+        let norm = |v: &[f64; 8]| g.iter().map(|&k| v[k] * v[k]).sum::<f64>().sqrt();
+        let scale = pb.iter().map(norm).fold(0.0, f64::max);
+        let diff = pa
+            .iter()
+            .zip(&pb)
+            .map(|(x, y)| {
+                let mut d = [0.0; 8];
+                for &k in g.iter() {
+                    d[k] = x[k] - y[k];
+                }
+                norm(&d)
+            })
+            .fold(0.0, f64::max);
+        *o = if scale > 0.0 { diff / scale } else { diff };
+    }
+    out
+}
+
+/// The state's and the loads' bits, for comparisons of whole runs.
+fn bits(w: &World) -> Vec<u64> {
+    let mut b: Vec<u64> = state(w)
+        .iter()
+        .flat_map(|s| s.iter().flat_map(|v| v.to_array()))
+        .map(f64::to_bits)
+        .collect();
+    for p in w.bodies().iter().flat_map(|b| b.parts.iter()) {
+        b.extend(
+            [
+                p.force.to_array(),
+                p.torque.to_array(),
+                [p.power, p.work, 0.0],
+            ]
+            .iter()
+            .flatten()
+            .map(|x| x.to_bits()),
+        );
+    }
+    b
+}
+
+#[test]
+fn a_rotor_cutting_the_bed_agrees_with_the_cpu_engine() {
+    let Some(ctx) = context_or_skip("a_rotor_cutting_the_bed_agrees_with_the_cpu_engine") else {
+        return;
+    };
+    let (mut cpu, dt) = bed();
+    let (w, _) = bed();
+    let mut gpu = GpuWorld::new(ctx, w).unwrap();
+    cpu.run(dt, 1).unwrap();
+    gpu.run(dt, 1).unwrap();
+    let e1 = relative_errors(gpu.world().unwrap(), &cpu);
+    let l1 = load_errors(gpu.world().unwrap(), &cpu);
+    assert!(e1.iter().all(|&e| e <= 1e-12), "after 1 step: {e1:?}");
+    assert!(l1.iter().all(|&e| e <= 1e-12), "loads after 1 step: {l1:?}");
+
+    let mut touching_max = 0;
+    let mut part_force_max = [0.0f64; 2];
+    for _ in 0..199 {
+        cpu.run(dt, 1).unwrap();
+        touching_max = touching_max.max(cpu.body_contacts().count());
+        for (m, p) in part_force_max.iter_mut().zip(&cpu.bodies()[0].parts) {
+            *m = m.max(p.force.length());
+        }
+    }
+    gpu.run(dt, 199).unwrap();
+    let touching_gpu = gpu.body_contacts().unwrap();
+    let touching_cpu: Vec<_> = cpu.body_contacts().collect();
+    let builds = gpu.body_candidate_builds();
+    let g = gpu.world().unwrap();
+    let e200 = relative_errors(g, &cpu);
+    let l200 = load_errors(g, &cpu);
+    eprintln!(
+        "1 step: state {e1:?}, loads {l1:?}; 200 steps: state {e200:?}, loads {l200:?}; \
+         {} particles, up to {touching_max} touching the rotor, part forces up to {part_force_max:?} N, \
+         candidate builds gpu {builds}, cpu {}; work {:e} J",
+        cpu.particles().len(),
+        cpu.profile().body_candidate_builds,
+        cpu.body_work()
+    );
+    assert!(e200.iter().all(|&e| e <= 1e-9), "after 200 steps: {e200:?}");
+    assert!(
+        l200.iter().all(|&e| e <= 1e-9),
+        "loads after 200 steps: {l200:?}"
+    );
+    // the rotor cut: many contacts, loads on both blades, work done, lists rebuilt
+    assert!(
+        touching_max >= 10,
+        "{touching_max} particles touched the rotor"
+    );
+    for (p, m) in cpu.bodies()[0].parts.iter().zip(part_force_max) {
+        assert!(
+            m > 0.0 && p.work != 0.0,
+            "{}: at most {m} N, {} J",
+            p.name,
+            p.work
+        );
+    }
+    assert!(builds >= 5, "{builds} candidate builds");
+    // the contacts reported by the device are the CPU's
+    assert_eq!(touching_gpu.len(), touching_cpu.len());
+    for (a, b) in touching_gpu.iter().zip(&touching_cpu) {
+        assert_eq!(
+            (a.id, a.body, a.part, a.triangle),
+            (b.id, b.body, b.part, b.triangle)
+        );
+        assert!((a.normal_force - b.normal_force).abs() <= 1e-9 * b.normal_force.abs().max(1e-9));
+    }
+    assert!((g.body_work() - cpu.body_work()).abs() <= 1e-9 * cpu.body_work().abs());
+}
+
+#[test]
+fn rotor_runs_are_bit_identical_for_any_workgroup_and_resume_from_a_checkpoint() {
+    let Some(ctx) = context_or_skip(
+        "rotor_runs_are_bit_identical_for_any_workgroup_and_resume_from_a_checkpoint",
+    ) else {
+        return;
+    };
+    let steps = 120;
+    let (w, dt) = bed();
+    let mut first = GpuWorld::new(ctx, w).unwrap();
+    first.run(dt, steps).unwrap();
+    let reference = bits(first.world().unwrap());
+    drop(first);
+
+    // one thread per workgroup (one other size only: each compiles the kernels afresh, ≈ 20 s
+    // on lavapipe without its shader cache)
+    let ctx = tilth_dem_gpu::GpuContext::new().unwrap();
+    let (w, _) = bed();
+    let mut other = GpuWorld::with_workgroup(ctx, w, 1).unwrap();
+    other.run(dt, steps).unwrap();
+    assert_eq!(bits(other.world().unwrap()), reference, "workgroup 1");
+
+    // half, a checkpoint, a new device world from it (the rotor added again), the rest
+    let ctx = tilth_dem_gpu::GpuContext::new().unwrap();
+    let (w, _) = bed();
+    let placement = w.bodies()[0].placement;
+    let mut half = GpuWorld::new(ctx, w).unwrap();
+    half.run(dt, steps / 2).unwrap();
+    let saved = half.into_world().unwrap().checkpoint();
+    let json = serde_json::to_string(&saved).unwrap();
+    let mut restored = World::restore(serde_json::from_str(&json).unwrap(), 1).unwrap();
+    restored.add_body(rotor(placement)).unwrap();
+    let ctx = tilth_dem_gpu::GpuContext::new().unwrap();
+    let mut resumed = GpuWorld::new(ctx, restored).unwrap();
+    resumed.run(dt, steps / 2).unwrap();
+    assert_eq!(bits(resumed.world().unwrap()), reference);
+
+    // and the same checkpoint resumed on the CPU
+    let mut cpu = World::restore(serde_json::from_str(&json).unwrap(), 1).unwrap();
+    cpu.add_body(rotor(placement)).unwrap();
+    cpu.run(dt, steps / 2).unwrap();
+    let e = relative_errors(&cpu, resumed.world().unwrap());
+    let l = load_errors(&cpu, resumed.world().unwrap());
+    assert!(e.iter().all(|&e| e <= 1e-9), "GPU → CPU resume: {e:?}");
+    assert!(
+        l.iter().all(|&e| e <= 1e-9),
+        "GPU → CPU resume, loads: {l:?}"
+    );
+}
+
+#[test]
+fn per_triangle_forces_are_refused_with_the_reason() {
+    let Some(ctx) = context_or_skip("per_triangle_forces_are_refused_with_the_reason") else {
+        return;
+    };
+    let (w, _) = bed();
+    let placement = w.bodies()[0].placement;
+    let cp = w.checkpoint();
+    let mut w = World::restore(cp, 1).unwrap();
+    let mut body = rotor(placement);
+    body.record_triangle_forces = true;
+    w.add_body(body).unwrap();
+    let err = GpuWorld::new(ctx, w)
+        .err()
+        .expect("per-triangle forces are refused");
+    assert!(err.to_string().contains("record_triangle_forces"), "{err}");
+}
