@@ -261,35 +261,8 @@ impl GpuWorld {
             count: None,
         });
         let scope = dev.push_error_scope(wgpu::ErrorFilter::Validation);
-        let layout = dev.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("step"),
-            entries: &entries,
-        });
-        let pipeline_layout = dev.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("step"),
-            bind_group_layouts: &[Some(&layout)],
-            immediate_size: 0,
-        });
-        let module = dev.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("step.wgsl"),
-            source: wgpu::ShaderSource::Wgsl(STEP_WGSL.into()),
-        });
-        let pipelines = KERNELS
-            .iter()
-            .map(|name| {
-                dev.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-                    label: Some(name),
-                    layout: Some(&pipeline_layout),
-                    module: &module,
-                    entry_point: Some(name),
-                    compilation_options: wgpu::PipelineCompilationOptions {
-                        constants: &[("WORKGROUP", workgroup as f64)],
-                        ..Default::default()
-                    },
-                    cache: None,
-                })
-            })
-            .collect();
+        let (layout, pipelines) =
+            compute_kernels(dev, "step", &entries, STEP_WGSL, &KERNELS, workgroup);
         if let Some(e) = pollster::block_on(scope.pop()) {
             return Err(GpuError::Kernel {
                 kernel: "step",
@@ -870,35 +843,14 @@ impl BodyKernels {
             count: None,
         });
         let scope = dev.push_error_scope(wgpu::ErrorFilter::Validation);
-        let layout = dev.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("tools"),
-            entries: &entries,
-        });
-        let pipeline_layout = dev.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("tools"),
-            bind_group_layouts: &[Some(&layout)],
-            immediate_size: 0,
-        });
-        let module = dev.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("bodies.wgsl"),
-            source: wgpu::ShaderSource::Wgsl(BODIES_WGSL.into()),
-        });
-        let pipelines = BODY_KERNELS
-            .iter()
-            .map(|name| {
-                dev.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-                    label: Some(name),
-                    layout: Some(&pipeline_layout),
-                    module: &module,
-                    entry_point: Some(name),
-                    compilation_options: wgpu::PipelineCompilationOptions {
-                        constants: &[("WORKGROUP", workgroup as f64)],
-                        ..Default::default()
-                    },
-                    cache: None,
-                })
-            })
-            .collect();
+        let (layout, pipelines) = compute_kernels(
+            dev,
+            "tools",
+            &entries,
+            BODIES_WGSL,
+            &BODY_KERNELS,
+            workgroup,
+        );
         if let Some(e) = pollster::block_on(scope.pop()) {
             return Err(GpuError::Kernel {
                 kernel: "tools",
@@ -1150,4 +1102,47 @@ impl Engine for GpuWorld {
     fn into_world(self: Box<Self>) -> Result<World, EngineError> {
         GpuWorld::into_world(*self).map_err(to_gpu)
     }
+}
+
+/// A bind group layout of `entries` and one compute pipeline per entry point in `names` of the
+/// WGSL `source`, with the pipeline-overridable `WORKGROUP` size (call inside a validation
+/// error scope: wgpu reports a bad kernel there).
+pub(crate) fn compute_kernels(
+    dev: &wgpu::Device,
+    label: &str,
+    entries: &[wgpu::BindGroupLayoutEntry],
+    source: &str,
+    names: &[&str],
+    workgroup: u32,
+) -> (wgpu::BindGroupLayout, Vec<wgpu::ComputePipeline>) {
+    let layout = dev.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+        label: Some(label),
+        entries,
+    });
+    let pipeline_layout = dev.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+        label: Some(label),
+        bind_group_layouts: &[Some(&layout)],
+        immediate_size: 0,
+    });
+    let module = dev.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some(label),
+        source: wgpu::ShaderSource::Wgsl(source.into()),
+    });
+    let pipelines = names
+        .iter()
+        .map(|name| {
+            dev.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                label: Some(name),
+                layout: Some(&pipeline_layout),
+                module: &module,
+                entry_point: Some(name),
+                compilation_options: wgpu::PipelineCompilationOptions {
+                    constants: &[("WORKGROUP", workgroup as f64)],
+                    ..Default::default()
+                },
+                cache: None,
+            })
+        })
+        .collect();
+    (layout, pipelines)
 }

@@ -194,35 +194,8 @@ impl ListBuild {
             count: None,
         });
         let scope = dev.push_error_scope(wgpu::ErrorFilter::Validation);
-        let layout = dev.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("lists"),
-            entries: &entries,
-        });
-        let pipeline_layout = dev.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("lists"),
-            bind_group_layouts: &[Some(&layout)],
-            immediate_size: 0,
-        });
-        let module = dev.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("lists.wgsl"),
-            source: wgpu::ShaderSource::Wgsl(LISTS_WGSL.into()),
-        });
-        let pipelines = LIST_KERNELS
-            .iter()
-            .map(|name| {
-                dev.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-                    label: Some(name),
-                    layout: Some(&pipeline_layout),
-                    module: &module,
-                    entry_point: Some(name),
-                    compilation_options: wgpu::PipelineCompilationOptions {
-                        constants: &[("WORKGROUP", workgroup as f64)],
-                        ..Default::default()
-                    },
-                    cache: None,
-                })
-            })
-            .collect();
+        let (layout, pipelines) =
+            super::compute_kernels(dev, "lists", &entries, LISTS_WGSL, &LIST_KERNELS, workgroup);
         let uniform = dev.create_buffer(&wgpu::BufferDescriptor {
             label: Some("list build params"),
             size: SLOT * SLOTS as u64,
