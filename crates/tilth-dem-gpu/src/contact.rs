@@ -309,6 +309,28 @@ pub(crate) fn entry(binding: u32, buffer: &wgpu::Buffer) -> wgpu::BindGroupEntry
     }
 }
 
+/// Maps `slice` (of a `MAP_READ` buffer whose copy has been submitted) for reading, waits for
+/// the device, and returns the mapped bytes; a failure is a [`GpuError::Kernel`] named `kernel`.
+/// The caller unmaps the buffer after dropping the view.
+pub(crate) fn map_read(
+    ctx: &GpuContext,
+    slice: wgpu::BufferSlice<'_>,
+    kernel: &'static str,
+) -> Result<wgpu::BufferView, GpuError> {
+    let (tx, rx) = std::sync::mpsc::channel();
+    slice.map_async(wgpu::MapMode::Read, move |r| {
+        let _ = tx.send(r);
+    });
+    let err = |reason: String| GpuError::Kernel { kernel, reason };
+    ctx.device
+        .poll(wgpu::PollType::wait_indefinitely())
+        .map_err(|e| err(e.to_string()))?;
+    rx.recv()
+        .map_err(|e| err(e.to_string()))?
+        .map_err(|e| err(e.to_string()))?;
+    slice.get_mapped_range().map_err(|e| err(e.to_string()))
+}
+
 /// Reads a storage buffer back to the host (blocking).
 pub(crate) fn read_back<T: bytemuck::Pod>(
     ctx: &GpuContext,
@@ -327,23 +349,7 @@ pub(crate) fn read_back<T: bytemuck::Pod>(
         .create_command_encoder(&wgpu::CommandEncoderDescriptor::default());
     enc.copy_buffer_to_buffer(src, 0, &staging, 0, size);
     ctx.queue.submit([enc.finish()]);
-    let (tx, rx) = std::sync::mpsc::channel();
-    staging.map_async(wgpu::MapMode::Read, .., move |r| {
-        let _ = tx.send(r);
-    });
-    let kernel_err = |reason: String| GpuError::Kernel {
-        kernel: "read back",
-        reason,
-    };
-    ctx.device
-        .poll(wgpu::PollType::wait_indefinitely())
-        .map_err(|e| kernel_err(e.to_string()))?;
-    rx.recv()
-        .map_err(|e| kernel_err(e.to_string()))?
-        .map_err(|e| kernel_err(e.to_string()))?;
-    let view = staging
-        .get_mapped_range(..)
-        .map_err(|e| kernel_err(e.to_string()))?;
+    let view = map_read(ctx, staging.slice(..), "read back")?;
     let out = bytemuck::pod_collect_to_vec::<u8, T>(&view);
     drop(view);
     staging.unmap();

@@ -39,7 +39,7 @@ use glam::DVec3;
 use tilth_dem::{ContactHistory, DeviceView, Engine, EngineError, World};
 use wgpu::util::DeviceExt;
 
-use crate::contact::{entry, jkr_curve_table, read_back, PairTable};
+use crate::contact::{entry, jkr_curve_table, map_read, read_back, PairTable};
 use crate::device::GpuContext;
 use crate::error::GpuError;
 
@@ -490,27 +490,8 @@ impl GpuWorld {
         }
         enc.copy_buffer_to_buffer(&self.flags, 0, &self.flags_staging, 0, 16);
         q.submit([enc.finish()]);
-        let slice = self.flags_staging.slice(..);
-        let (tx, rx) = std::sync::mpsc::channel();
-        slice.map_async(wgpu::MapMode::Read, move |r| {
-            let _ = tx.send(r);
-        });
-        let err = |reason: String| GpuError::Kernel {
-            kernel: "step flags",
-            reason,
-        };
-        self.ctx
-            .device
-            .poll(wgpu::PollType::wait_indefinitely())
-            .map_err(|e| err(e.to_string()))?;
-        rx.recv()
-            .map_err(|e| err(e.to_string()))?
-            .map_err(|e| err(e.to_string()))?;
         let word = {
-            let view = self
-                .flags_staging
-                .get_mapped_range(..)
-                .map_err(|e| err(e.to_string()))?;
+            let view = map_read(&self.ctx, self.flags_staging.slice(..), "step flags")?;
             bytemuck::pod_read_unaligned::<u32>(&view[..4])
         };
         self.flags_staging.unmap();

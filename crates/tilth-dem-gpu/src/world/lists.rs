@@ -634,24 +634,12 @@ impl GpuWorld {
     fn read_staging(&mut self, len: usize) -> Result<(), GpuError> {
         let lb = &mut self.lists;
         let staging = lb.staging.as_ref().expect("made by the build");
-        let slice = staging.slice(..len as u64);
-        let (tx, rx) = std::sync::mpsc::channel();
-        slice.map_async(wgpu::MapMode::Read, move |r| {
-            let _ = tx.send(r);
-        });
-        let err = |reason: String| GpuError::Kernel {
-            kernel: "list build read back",
-            reason,
-        };
-        self.ctx
-            .device
-            .poll(wgpu::PollType::wait_indefinitely())
-            .map_err(|e| err(e.to_string()))?;
-        rx.recv()
-            .map_err(|e| err(e.to_string()))?
-            .map_err(|e| err(e.to_string()))?;
         {
-            let view = slice.get_mapped_range().map_err(|e| err(e.to_string()))?;
+            let view = crate::contact::map_read(
+                &self.ctx,
+                staging.slice(..len as u64),
+                "list build read back",
+            )?;
             lb.bytes.clear();
             lb.bytes.extend_from_slice(&view);
         }
