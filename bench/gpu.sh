@@ -8,7 +8,8 @@
 #    same call, JSON into $OUT (or bench-gpu/) and a table on stdout.
 # 4. with PAPER_BED=FILE (the paper's bed, e.g. ~/.cache/tilth/paper-bed.json, 19 MB; making
 #    it takes long), `tilth bench --case paper-relax`: the paper's 284,195-particle bed relaxing
-#    before tillage, GPU and CPU. The paper-scale cut needs tools on the device (milestone 3).
+#    before tillage, and `--case paper-cut`: the rotor cutting it (tools on the device), GPU
+#    and CPU.
 # Usage: [PAPER_BED=FILE] bench/gpu.sh [STEPS]   (from the repository root; needs cargo and a
 # Vulkan driver)
 set -euo pipefail
@@ -41,7 +42,10 @@ if [ -n "${PAPER_BED:-}" ] && [ -f "$PAPER_BED" ]; then
   echo "== tilth bench, paper-relax, 200 steps: GPU, then CPU on $(nproc) threads"
   "$T" bench --backend gpu --case paper-relax --paper-bed "$PAPER_BED" --steps 200 --format json > "$OUTDIR/paper-gpu.json"
   "$T" bench --case paper-relax --paper-bed "$PAPER_BED" --steps 200 --threads "$(nproc)" --format json > "$OUTDIR/paper-cpu-n.json"
-  FILES="$FILES paper-gpu.json paper-cpu-n.json"
+  echo "== tilth bench, paper-cut, 200 steps: GPU, then CPU on $(nproc) threads"
+  "$T" bench --backend gpu --case paper-cut --paper-bed "$PAPER_BED" --steps 200 --format json > "$OUTDIR/cut-gpu.json"
+  "$T" bench --case paper-cut --paper-bed "$PAPER_BED" --steps 200 --threads "$(nproc)" --format json > "$OUTDIR/cut-cpu-n.json"
+  FILES="$FILES paper-gpu.json paper-cpu-n.json cut-gpu.json cut-cpu-n.json"
 fi
 python3 - "$OUTDIR" $FILES <<'PY'
 import json, sys, os

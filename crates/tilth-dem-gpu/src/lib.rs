@@ -9,7 +9,8 @@
 //! per contact. Its conformance with the CPU law is `tests/conformance.rs`. And [`GpuWorld`]:
 //! a `tilth_dem::World` stepped on the device (spheres, walls, periodic axes, every law; the
 //! neighbour lists built on the device except at the builds that sort the particles; moving
-//! mesh tools with their candidate lists built on the host), an implementation of
+//! mesh tools with their candidate lists built on the host, their per-triangle forces and the
+//! study's step-by-step sum of their load), an implementation of
 //! `tilth_dem::Engine`; its agreement with the CPU engine is `tests/step.rs` (with tools
 //! `tests/bodies.rs`), its lists against the host's `tests/neighbours.rs`.
 //!

@@ -31,11 +31,22 @@
 //! the summation order of each particle's forces (≈ 1e-16 relative per step).
 //!
 //! The energy-growth check (`energy_check_interval`) runs on the mirror: the particles are
-//! written back when it is due. Not on the device yet: sleeping particles, per-triangle tool
-//! forces (`record_triangle_forces`), and the spatial sort. The mirror's
-//! [`World::body_contacts`] is not kept by the device: [`GpuWorld::body_contacts`] gives them.
+//! written back when it is due. Not on the device yet: sleeping particles and the spatial sort.
+//! The mirror's [`World::body_contacts`] is not kept by the device: [`GpuWorld::body_contacts`]
+//! (and [`Engine::body_contacts`]) gives them.
+//!
+//! The study's two per-step quantities stay on the device between reads:
+//! - the tools' total load summed over the steps ([`GpuWorld::run_summing_loads`], the run
+//!   loop's mean load of a reading): `part_loads` adds it after the loads of each step, in the
+//!   CPU's order ([`LoadSum::add_step`]); it is seeded at the start of a call and read back
+//!   (six f64) at its end;
+//! - per-triangle tool forces (`record_triangle_forces`, the ParaView frames): `body_forces`
+//!   keeps each candidate's first contacts with their triangles, and [`GpuWorld::world`] sums
+//!   them per triangle into the mirror's `BodyPart::triangle_force` in the CPU's order, so the
+//!   frames are the CPU's bit for bit wherever the contact forces are.
 
 use glam::DVec3;
+use tilth_dem::engine::LoadSum;
 use tilth_dem::{ContactHistory, DeviceView, Engine, EngineError, World};
 use wgpu::util::DeviceExt;
 
@@ -176,6 +187,13 @@ pub struct GpuWorld {
     lists: ListBuild,
     /// The moving bodies' kernels and candidate lists.
     bodies: BodyKernels,
+    /// The candidates' outputs on the device are those of the present lists (a force
+    /// evaluation ran since the last upload); before, the mirror's own contacts hold.
+    cand_x_valid: bool,
+    /// The mirror's per-triangle tool forces are those of the last device evaluation.
+    triangles_fresh: bool,
+    /// The last call stopped at the energy check after its step's load was summed.
+    energy_stopped: bool,
 }
 
 fn to_gpu(e: GpuError) -> EngineError {
@@ -187,8 +205,8 @@ fn to_gpu(e: GpuError) -> EngineError {
 
 impl GpuWorld {
     /// Moves `world` onto the device of `ctx`. Refused, with the reason, for what the device
-    /// backend does not run yet (sleeping particles, per-triangle tool forces) and for an
-    /// adapter with too few storage-buffer bindings.
+    /// backend does not run yet (sleeping particles) and for an adapter with too few
+    /// storage-buffer bindings.
     pub fn new(ctx: GpuContext, world: World) -> Result<Self, GpuError> {
         Self::with_workgroup(ctx, world, DEFAULT_WORKGROUP)
     }
@@ -327,6 +345,9 @@ impl GpuWorld {
             step_params: [0; 8],
             lists,
             bodies,
+            cand_x_valid: false,
+            triangles_fresh: true,
+            energy_stopped: false,
         })
     }
 
@@ -335,16 +356,77 @@ impl GpuWorld {
         &self.ctx
     }
 
-    /// The host mirror brought up to date (a transfer from the device when it is ahead).
+    /// The host mirror brought up to date (a transfer from the device when it is ahead; with
+    /// the per-triangle tool forces of the last evaluation when a body records them).
     pub fn world(&mut self) -> Result<&World, GpuError> {
         self.download()?;
+        self.download_triangle_forces()?;
         Ok(&self.host)
     }
 
     /// The world, brought back from the device.
     pub fn into_world(mut self) -> Result<World, GpuError> {
         self.download()?;
+        self.download_triangle_forces()?;
         Ok(self.host)
+    }
+
+    /// The mirror's per-triangle tool forces from the device's candidate outputs of the last
+    /// evaluation (`BodyLists::triangle_forces`), when a body records them and the device
+    /// evaluated forces since they were last filled.
+    fn download_triangle_forces(&mut self) -> Result<(), GpuError> {
+        let bl = &self.bodies.lists;
+        if self.triangles_fresh || !self.cand_x_valid || !bl.records_triangles(&self.host) {
+            return Ok(());
+        }
+        let cx = if bl.ncand == 0 {
+            Vec::new()
+        } else {
+            read_back::<f64>(&self.ctx, buf(&self.bufs.cand_x), bl.ncand * bodies::CX)?
+        };
+        bl.triangle_forces(&mut self.host, &cx);
+        self.triangles_fresh = true;
+        Ok(())
+    }
+
+    /// As [`GpuWorld::run`], with the tools' total load of each step added to `loads` on the
+    /// device ([`LoadSum::add_step`]'s order, in `part_loads`): the sum is written to the device
+    /// at the start and read back at the end of the call (six f64), not every step. On an
+    /// error `loads` holds the sum over the steps made without one.
+    pub fn run_summing_loads(
+        &mut self,
+        dt: f64,
+        n: u64,
+        loads: &mut LoadSum,
+    ) -> Result<(), EngineError> {
+        if n == 0 {
+            return Ok(());
+        }
+        let at = self.bodies.lists.load_sum_at();
+        let f = loads.force;
+        let seed = [f.x, f.y, f.z, f.x, f.y, f.z];
+        self.ctx.queue.write_buffer(
+            &self.bodies.loads,
+            (at * 8) as u64,
+            bytemuck::cast_slice(&seed),
+        );
+        let steps0 = self.host.steps();
+        self.energy_stopped = false;
+        let r = self.run(dt, n);
+        let made = self.host.steps() - steps0;
+        let sum = match read_back::<f64>(&self.ctx, &self.bodies.loads, at + bodies::LOAD_SUM) {
+            Ok(v) => v,
+            Err(e) => return r.and(Err(to_gpu(e))),
+        };
+        // a step the energy check stopped was summed on the device; the CPU does not sum it
+        let (k, made) = if self.energy_stopped {
+            (at + 3, made.saturating_sub(1))
+        } else {
+            (at, made)
+        };
+        loads.force = DVec3::new(sum[k], sum[k + 1], sum[k + 2]);
+        loads.steps += made;
+        r
     }
 
     /// Advances `n` steps of `dt` (s) on the device.
@@ -377,6 +459,8 @@ impl GpuWorld {
             let kernels: &[usize] = if ahead { &FORCES_AHEAD } else { &FORCES };
             self.bodies_before_forces(dt).map_err(to_gpu)?;
             let flags = self.dispatch(kernels).map_err(to_gpu)?;
+            self.cand_x_valid = true;
+            self.triangles_fresh = false;
             if flags & FLAG_BODY_OVERFLOW != 0 {
                 return Err(to_gpu(GpuError::Input(format!(
                     "a particle is within reach of more than {} triangles of one tool part: coarsen the mesh or run this world on the CPU",
@@ -397,7 +481,10 @@ impl GpuWorld {
             if check {
                 // the energy-growth check, on the mirror: the particles written back
                 self.download_particles().map_err(to_gpu)?;
-                self.host.device_check_energy()?;
+                if let Err(d) = self.host.device_check_energy() {
+                    self.energy_stopped = true;
+                    return Err(d.into());
+                }
             }
             if ahead {
                 self.rebuild_if(flags, dt)?;
@@ -591,6 +678,8 @@ impl GpuWorld {
         self.counts = up.counts;
         self.dt = Some(dt);
         self.host_stale = true;
+        // the candidate lists were built afresh: their outputs come with the next evaluation
+        self.cand_x_valid = false;
         Ok(())
     }
 
@@ -648,9 +737,12 @@ impl GpuWorld {
 
     /// The particles in contact with a tool at the last force evaluation (as
     /// [`World::body_contacts`] gives them on the CPU; the mirror's own list is not kept up
-    /// to date by the device).
+    /// to date by the device: before the device's first evaluation, the mirror's).
     pub fn body_contacts(&mut self) -> Result<Vec<tilth_dem::bodies::BodyContact>, GpuError> {
         let bl = &self.bodies.lists;
+        if !self.cand_x_valid {
+            return Ok(self.host.body_contacts().collect());
+        }
         if bl.ncand == 0 {
             return Ok(Vec::new());
         }
@@ -695,11 +787,17 @@ impl GpuWorld {
         );
     }
 
-    /// Writes the device's particle state (not the histories or the wall loads) into the
-    /// mirror: what its energy reads.
+    /// Writes the device's particle state and the tools' part loads (not the histories or the
+    /// wall loads) into the mirror: what its energy check reads (the work the tools did is
+    /// input, `World::check_energy`).
     fn download_particles(&mut self) -> Result<(), GpuError> {
         let state = read_back::<f64>(&self.ctx, buf(&self.bufs.state), self.counts.n * ST)?;
         self.write_particles(&state);
+        let bl = &self.bodies.lists;
+        if bl.on {
+            let loads = read_back::<f64>(&self.ctx, &self.bodies.loads, bl.nparts * bodies::LD)?;
+            bl.write_loads(&mut self.host, &loads);
+        }
         Ok(())
     }
 
@@ -861,7 +959,7 @@ impl BodyKernels {
         );
         let loads = init(
             "tool loads",
-            bytemuck::cast_slice(&vec![0.0f64; lists.nparts.max(1) * bodies::LD]),
+            bytemuck::cast_slice(&vec![0.0f64; lists.load_sum_at() + bodies::LOAD_SUM]),
             RW,
         );
         let params = dev.create_buffer(&wgpu::BufferDescriptor {
@@ -1074,6 +1172,19 @@ impl Engine for GpuWorld {
 
     fn run(&mut self, dt: f64, n: u64) -> Result<(), EngineError> {
         GpuWorld::run(self, dt, n)
+    }
+
+    fn run_summing_loads(
+        &mut self,
+        dt: f64,
+        n: u64,
+        loads: &mut LoadSum,
+    ) -> Result<(), EngineError> {
+        GpuWorld::run_summing_loads(self, dt, n, loads)
+    }
+
+    fn body_contacts(&mut self) -> Result<Vec<tilth_dem::bodies::BodyContact>, EngineError> {
+        GpuWorld::body_contacts(self).map_err(to_gpu)
     }
 
     fn world(&mut self) -> Result<&World, EngineError> {

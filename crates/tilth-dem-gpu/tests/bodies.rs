@@ -12,8 +12,8 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use tilth_dem::bodies::{Body, BodyPart};
 use tilth_dem::{
-    CohesionArea, DVec3, Domain, Interaction, JkrVariant, LinearCohesion, Material, MaterialTable,
-    NormalModel, RollingModel, Wall, World, WorldConfig,
+    CohesionArea, DVec3, Domain, Engine, Interaction, JkrVariant, LinearCohesion, Material,
+    MaterialTable, NormalModel, RollingModel, Wall, World, WorldConfig,
 };
 use tilth_dem_gpu::{context_or_skip, GpuWorld};
 use tilth_geom::{shapes, MotionSchedule, MotionSegment, Pose};
@@ -84,6 +84,11 @@ fn rotor(placement: DVec3) -> Body {
 /// more than 8 % of their radius; the rotor stands in the middle. Soil–soil EDEM JKR, the two soils hysteretic JKR, soil 0–steel
 /// Hertz with linear cohesion V2, soil 1–steel with V1 (a 60 µm skin, sorted every 3 builds).
 fn bed() -> (World, f64) {
+    bed_recording(false)
+}
+
+/// [`bed`], the rotor recording its per-triangle forces when `record`.
+fn bed_recording(record: bool) -> (World, f64) {
     let jkr = |variant| NormalModel::Jkr {
         surface_energy: 61.55,
         variant,
@@ -128,7 +133,8 @@ fn bed() -> (World, f64) {
         }
     }
     let placement = DVec3::new(0.5 * lx, 0.5 * ly, 0.0);
-    let body = rotor(placement);
+    let mut body = rotor(placement);
+    body.record_triangle_forces = record;
     let near_blade = |x: DVec3, radius: f64| {
         body.parts
             .iter()
@@ -377,20 +383,54 @@ fn rotor_runs_are_bit_identical_for_any_workgroup_and_resume_from_a_checkpoint()
     );
 }
 
+/// The rotor's per-triangle forces (`record_triangle_forces`) and each blade's, as the CPU's.
+fn triangle_forces(w: &World) -> Vec<Vec<DVec3>> {
+    w.bodies()[0]
+        .parts
+        .iter()
+        .map(|p| p.triangle_force.clone())
+        .collect()
+}
+
 #[test]
-fn per_triangle_forces_are_refused_with_the_reason() {
-    let Some(ctx) = context_or_skip("per_triangle_forces_are_refused_with_the_reason") else {
+fn per_triangle_forces_on_the_device_are_the_cpus() {
+    let Some(ctx) = context_or_skip("per_triangle_forces_on_the_device_are_the_cpus") else {
         return;
     };
-    let (w, _) = bed();
-    let placement = w.bodies()[0].placement;
-    let cp = w.checkpoint();
-    let mut w = World::restore(cp, 1).unwrap();
-    let mut body = rotor(placement);
-    body.record_triangle_forces = true;
-    w.add_body(body).unwrap();
-    let err = GpuWorld::new(ctx, w)
-        .err()
-        .expect("per-triangle forces are refused");
-    assert!(err.to_string().contains("record_triangle_forces"), "{err}");
+    let (mut cpu, dt) = bed_recording(true);
+    let mut gpu = GpuWorld::new(ctx, bed_recording(true).0).unwrap();
+    let mut loads_cpu = tilth_dem::engine::LoadSum::default();
+    let mut loads_gpu = loads_cpu;
+    let mut worst = 0.0f64;
+    let mut touched = 0;
+    for chunk in [1, 40, 40] {
+        Engine::run_summing_loads(&mut cpu, dt, chunk, &mut loads_cpu).unwrap();
+        gpu.run_summing_loads(dt, chunk, &mut loads_gpu).unwrap();
+        let (tc, tg) = (triangle_forces(&cpu), triangle_forces(gpu.world().unwrap()));
+        assert_eq!(tc.len(), tg.len());
+        let scale = tc.iter().flatten().map(|f| f.length()).fold(0.0, f64::max);
+        for (a, b) in tc.iter().zip(&tg) {
+            assert_eq!(a.len(), b.len(), "one force per triangle");
+            for (x, y) in a.iter().zip(b) {
+                worst = worst.max((*x - *y).length() / scale.max(1e-300));
+            }
+        }
+        touched = touched.max(tc.iter().flatten().filter(|f| **f != DVec3::ZERO).count());
+        // the loads of the steps summed on the device, as the CPU sums them
+        assert_eq!(loads_gpu.steps, loads_cpu.steps);
+        let e = (loads_gpu.force - loads_cpu.force).length() / loads_cpu.force.length();
+        assert!(
+            e <= 1e-9,
+            "summed load {} against {}",
+            loads_gpu.force,
+            loads_cpu.force
+        );
+    }
+    eprintln!(
+        "per-triangle forces: {touched} triangles loaded, largest difference {worst:e} of the largest; \
+         summed load {} (cpu {})",
+        loads_gpu.force, loads_cpu.force
+    );
+    assert!(touched >= 5, "{touched} triangles loaded");
+    assert!(worst <= 1e-9, "per-triangle forces differ by {worst:e}");
 }

@@ -1,8 +1,9 @@
 //! The engine a phase of the study runs on ([`Backend`], `[performance] backend`): the CPU
 //! [`World`], or the GPU's [`tilth_dem_gpu::GpuWorld`] where it can run the phase (spheres,
-//! walls and moving mesh tools, without sleeping particles or per-triangle tool forces: the
-//! bed's settling and relaxation, and a tillage world such as [`tillage_world`] makes). A phase
-//! the GPU backend cannot run stays on the CPU, and the progress line says why.
+//! walls and moving mesh tools, per-triangle tool forces included, without sleeping particles:
+//! the bed's settling and relaxation, and the tillage of `tilth run`, whose world
+//! [`tillage_world`] makes). A phase the GPU backend cannot run stays on the CPU, and the
+//! progress line (and the run log, [`engine_noted`]) says why.
 
 use crate::bed::{progress, Bed};
 use crate::run::RunError;
@@ -10,24 +11,38 @@ pub use crate::scenario::Backend;
 use crate::Scenario;
 use tilth_dem::{Engine, EngineError, World};
 
-/// `world` on `backend` for the phase `what` (named in the progress line).
+/// `world` on `backend` for the phase `what` (named in the progress line when the GPU backend
+/// was asked for).
 pub fn engine(world: World, backend: Backend, what: &str) -> Result<Box<dyn Engine>, EngineError> {
+    let (engine, note) = engine_noted(world, backend, what)?;
+    if backend != Backend::Cpu {
+        progress::say(|| note);
+    }
+    Ok(engine)
+}
+
+/// As [`engine`], with the line that says which backend steps the phase `what` and, when the
+/// GPU backend was asked for and cannot run it, why not (for the run log).
+pub fn engine_noted(
+    world: World,
+    backend: Backend,
+    what: &str,
+) -> Result<(Box<dyn Engine>, String), EngineError> {
     if backend == Backend::Cpu {
-        return Ok(Box::new(world));
+        return Ok((Box::new(world), format!("{what}: on the CPU backend")));
     }
     if let Some(why) = world.device_unsupported() {
-        progress::say(|| format!("{what}: on the CPU, not the GPU backend: {why}"));
-        return Ok(Box::new(world));
+        let note = format!("{what}: on the CPU, not the GPU backend: {why}");
+        return Ok((Box::new(world), note));
     }
     let fail = |e: tilth_dem_gpu::GpuError| EngineError::Backend {
         backend: "gpu".into(),
         reason: e.to_string(),
     };
     let ctx = tilth_dem_gpu::GpuContext::new().map_err(fail)?;
-    progress::say(|| format!("{what}: on the GPU backend, adapter {}", ctx.adapter()));
-    Ok(Box::new(
-        tilth_dem_gpu::GpuWorld::new(ctx, world).map_err(fail)?,
-    ))
+    let note = format!("{what}: on the GPU backend, adapter {}", ctx.adapter());
+    let gpu = tilth_dem_gpu::GpuWorld::new(ctx, world).map_err(fail)?;
+    Ok((Box::new(gpu), note))
 }
 
 /// The world of a run's tillage phase at t = 0, as a fresh run builds it: the scenario's bin,

@@ -20,8 +20,10 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use serde::{Deserialize, Serialize};
+use tilth_dem::bodies::BodyContact;
+use tilth_dem::engine::LoadSum;
 use tilth_dem::world::{Checkpoint, Other};
-use tilth_dem::{DVec3, DemError, Diagnosis, World};
+use tilth_dem::{DVec3, DemError, Diagnosis, EngineError, World};
 
 use crate::bed::{self, Bed, BedError};
 use crate::build;
@@ -86,6 +88,15 @@ pub enum RunError {
     Stopped(Diagnosis),
     #[error("{0}")]
     Invalid(String),
+}
+
+/// A backend that failed (not a diagnosis of the simulation: that stops the run with its
+/// checkpoint), as the run's error.
+fn engine_failed(e: EngineError) -> RunError {
+    match e {
+        EngineError::Diagnosis(d) => RunError::Stopped(d),
+        other => RunError::Invalid(other.to_string()),
+    }
 }
 
 /// The loop's own state, saved with the world in a checkpoint.
@@ -347,10 +358,13 @@ struct Reading {
     adhered: Vec<bool>,
 }
 
-/// The sensors now. `mean_load`: the tools' total load (N) averaged over the steps since the
-/// last reading, `None` before the first step (then the present load is used).
+/// The sensors now. `tool_contacts`: the particles touching a tool at the last force
+/// evaluation ([`tilth_dem::Engine::body_contacts`]); `mean_load`: the tools' total load (N)
+/// averaged over the steps since the last reading, `None` before the first step (then the
+/// present load is used).
 fn read_sensors(
     world: &World,
+    tool_contacts: &[BodyContact],
     plan: &Plan,
     finder: &mut ClusterFinder,
     mean_load: Option<DVec3>,
@@ -369,7 +383,7 @@ fn read_sensors(
             Other::Wall(w) => flags[c.slot_i] |= plan.wall_flags[w],
         }
     }
-    for c in world.body_contacts() {
+    for c in tool_contacts {
         if c.normal_force != 0.0 {
             flags[c.slot] |= TOUCHES_TOOL;
         }
@@ -763,7 +777,7 @@ pub fn run(s: &Scenario, opts: &RunOptions, obs: &mut dyn Observer) -> Result<Su
             opts,
             &ctx,
             obs,
-            &mut world,
+            world,
             &mut state,
             p,
             &mut series,
@@ -830,7 +844,7 @@ pub fn run(s: &Scenario, opts: &RunOptions, obs: &mut dyn Observer) -> Result<Su
         opts,
         &ctx,
         obs,
-        &mut world,
+        world,
         &mut state,
         p,
         &mut series,
@@ -966,13 +980,19 @@ fn read_response(
     Ok((record, masses))
 }
 
+/// The tillage loop: the world on its engine (`[performance] backend`, [`crate::backend`]:
+/// the CPU [`World`] itself, or the GPU backend's), advanced in chunks up to the next reading
+/// or save with the tools' load summed step by step on the engine
+/// ([`tilth_dem::Engine::run_summing_loads`]); the state is read from the engine
+/// ([`tilth_dem::Engine::world`], a transfer on a device) only at readings, saves,
+/// checkpoints and the end.
 #[allow(clippy::too_many_arguments)]
 fn run_loop(
     s: &Scenario,
     opts: &RunOptions,
     ctx: &RunCtx,
     obs: &mut dyn Observer,
-    world: &mut World,
+    mut world: World,
     state: &mut LoopState,
     mut plan: Plan,
     series: &mut TimeSeries,
@@ -999,6 +1019,17 @@ fn run_loop(
     if let Err(d) = world.prepare(plan.dt) {
         stopped = Some(d);
     }
+    // the engine of the tillage (a world that did not prepare is diagnosed on the CPU)
+    let backend = if stopped.is_some() {
+        crate::backend::Backend::Cpu
+    } else {
+        s.performance.backend
+    };
+    let (mut engine, note) =
+        crate::backend::engine_noted(world, backend, "tillage").map_err(engine_failed)?;
+    obs.message(&note);
+    // the steps made so far, kept here so that the loop needs no transfer to know them
+    let mut steps = steps_at_start;
     loop {
         if stopped.is_some() {
             break;
@@ -1007,13 +1038,21 @@ fn run_loop(
         // reading is in the time series already; read the sensors for the summary only.
         let final_saved = state.final_done
             || (state.next_save > 0 && (state.next_save - 1) * state.save_every >= end);
-        if final_saved && world.steps() >= end {
-            last_reading = Some(read_sensors(world, &plan, &mut finder, None));
+        if final_saved && steps >= end {
+            let tool_contacts = engine.body_contacts().map_err(engine_failed)?;
+            let world = engine.world().map_err(engine_failed)?;
+            last_reading = Some(read_sensors(
+                world,
+                &tool_contacts,
+                &plan,
+                &mut finder,
+                None,
+            ));
             break;
         }
         // Save k (frames) happens after k · save_every steps, reading k after k · sample_every;
         // every save reads the sensors too, and the last of both is at the end of the run.
-        let now = world.steps();
+        let now = steps;
         let save_step = (state.next_save * state.save_every).min(end);
         let sample_step = (state.next_sample * sample_every).min(end);
         if now == save_step || now == sample_step {
@@ -1021,7 +1060,9 @@ fn run_loop(
             let mean_load = (state.load_steps > 0)
                 .then(|| DVec3::from_array(state.load_sum_n) / state.load_steps as f64);
             (state.load_sum_n, state.load_steps) = ([0.0; 3], 0);
-            let r = read_sensors(world, &plan, &mut finder, mean_load);
+            let tool_contacts = engine.body_contacts().map_err(engine_failed)?;
+            let world = engine.world().map_err(engine_failed)?;
+            let r = read_sensors(world, &tool_contacts, &plan, &mut finder, mean_load);
             let t1 = Instant::now();
             profile.sensors_s += (t1 - t0).as_secs_f64();
             series.append(&row(world, &r))?;
@@ -1090,29 +1131,29 @@ fn run_loop(
         let next = (state.next_save * state.save_every)
             .min(state.next_sample * sample_every)
             .min(end);
-        let mut chunk = next - world.steps();
+        let mut chunk = next - steps;
         if let Some(m) = opts.max_steps {
-            let done = world.steps() - steps_at_start;
+            let done = steps - steps_at_start;
             if done >= m {
                 break;
             }
             chunk = chunk.min(m - done);
         }
-        // step by step, summing the tools' load for the next reading's mean
-        let mut sum = DVec3::from_array(state.load_sum_n);
-        for _ in 0..chunk {
-            if let Err(d) = world.step(plan.dt) {
-                stopped = Some(d);
-                break;
-            }
-            sum += world.bodies().iter().map(|b| b.force()).sum::<DVec3>();
-            state.load_steps += 1;
-        }
-        state.load_sum_n = sum.to_array();
-        if stopped.is_some() {
-            break;
+        // the chunk on the engine, the tools' load summed step by step for the next reading
+        let mut loads = LoadSum {
+            force: DVec3::from_array(state.load_sum_n),
+            steps: state.load_steps,
+        };
+        let ran = engine.run_summing_loads(plan.dt, chunk, &mut loads);
+        state.load_sum_n = loads.force.to_array();
+        state.load_steps = loads.steps;
+        match ran {
+            Ok(()) => steps += chunk,
+            Err(EngineError::Diagnosis(d)) => stopped = Some(d),
+            Err(e) => return Err(engine_failed(e)),
         }
     }
+    let world = engine.world().map_err(engine_failed)?;
     let wall = state.wall_before_s + started.elapsed().as_secs_f64();
     let finished = world.steps() >= end && stopped.is_none();
     let whole = whole_profile(state, &profile, world);

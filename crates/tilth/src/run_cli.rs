@@ -41,8 +41,8 @@ pub struct RunArgs {
     #[arg(long)]
     threads: Option<usize>,
     /// Override the scenario's engine backend (`[performance] backend`): cpu or gpu. The GPU
-    /// backend runs the phases without tools (making and relaxing the bed); the tillage itself
-    /// stays on the CPU until the device runs tools (issue 15).
+    /// backend runs the bed's relaxation and the tillage (tools, per-triangle forces); a phase
+    /// it cannot run stays on the CPU, and the run log says why.
     #[arg(long)]
     backend: Option<String>,
     /// Print where the stepping's wall time went, per stage (also in summary.json, `profile`).

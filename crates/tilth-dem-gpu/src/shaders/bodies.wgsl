@@ -13,14 +13,21 @@
 // patch, each through the particle–geometry law with the tool's surface velocity; the history
 // carried per patch) → [gather_kick in step.wgsl adds each particle's candidates, in list order,
 // after its walls] → part_loads (one thread: the loads of every part, summed over the candidates
-// in list order as the CPU sums them, and the work ∫ power dt). No float atomics.
+// in list order as the CPU sums them, the work ∫ power dt, and the running sum of the tools'
+// total force over the steps, the study's mean load between readings). No float atomics.
+//
+// Per-triangle tool forces (`record_triangle_forces`): body_forces keeps, for a part of a body
+// that records them, the first MAX_PATCHES contacts of each candidate as (part-local triangle,
+// force on the tool), as bodies.rs `CandidateOut::per_contact` does; the host sums them per
+// triangle in candidate order when it reads the mirror (world/bodies.rs), not every step.
 //
 // Buffer layouts (mirrored in world/bodies.rs):
 //   mesh_f[ntri × TF]:  corners 0 (3 × 3), normal 9
 //   mesh_u:             triangles (ntri × TU: vertex 0..3, neighbour 3..6 (global index or
 //                       NO_NEIGHBOUR), patch 6 (part-local), part 7) | vertex → triangles offsets
 //                       at vt_off_base (nvert + 1) | their triangles at vt_list_base | parts at
-//                       part_base (PU each: body, material, rolling in the loads, first triangle)
+//                       part_base (PU each: body, material, flags (1: rolling in the loads,
+//                       2: per-triangle forces recorded), first triangle)
 //   frames:             overlap limit 0, dt 1; bodies from 8 (FR each: rotation x y z w 0,
 //                       translation 4, reference point 7, linear 10, Ω 13, travel 16, placement 19)
 //   cand_u:             rows (ncand × CU: slot, part, first near, end near) | near triangles
@@ -28,8 +35,11 @@
 //   cand_hu[ncand × CHU]: patches 0, patch ids 1..5, bonded 5..9
 //   cand_h[ncand × CHF]:  ξ of each patch at 3 s
 //   cand_x[ncand × CX]:   F 0, τ 3, τ_roll 6, elastic 9, load F 10, load τ 13, power 16,
-//                       normal force 17, overlap 18, touching 19, deepest triangle 20 (part-local)
-//   loads[nparts × LD]:  F 0, τ 3, power 6, work 7
+//                       normal force 17, overlap 18, touching 19, deepest triangle 20 (part-local),
+//                       per-contact count 21 (recorded parts only, else 0), per contact k < 4
+//                       at 24 + 4k: part-local triangle, force on the tool (3)
+//   loads[nparts × LD]:  F 0, τ 3, power 6, work 7; then at max(nparts, 1) × LD the tools'
+//                       total force summed over the steps (3) and that sum before the last step (3)
 
 override WORKGROUP: u32 = 64u;
 
@@ -43,7 +53,9 @@ const F_BODIES: u32 = 8u;
 const CU: u32 = 4u;
 const CHU: u32 = 12u;
 const CHF: u32 = 12u;
-const CX: u32 = 24u;
+const CX: u32 = 40u;
+// first per-contact slot of a candidate's outputs
+const CX_CONTACTS: u32 = 24u;
 const LD: u32 = 8u;
 const MAX_PATCHES: u32 = 4u;
 // the most triangles within reach of one particle on one part (beyond: FLAG_BODY_OVERFLOW)
@@ -460,7 +472,8 @@ fn body_forces(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workg
     let pt = bp.part_base + part * PU;
     let body = mesh_u[pt];
     let material = mesh_u[pt + 1u];
-    let rolling_in_loads = mesh_u[pt + 2u] != 0u;
+    let rolling_in_loads = (mesh_u[pt + 2u] & 1u) != 0u;
+    let record = (mesh_u[pt + 2u] & 2u) != 0u;
     let tri0 = mesh_u[pt + 3u];
     let fb = F_BODIES + body * FR;
     let rot = vec4<f64>(frames[fb], frames[fb + 1u], frames[fb + 2u], frames[fb + 3u]);
@@ -533,6 +546,8 @@ fn body_forces(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workg
     var have_deepest = false;
     var triangle = 0u;
     var overlap = 0.0lf;
+    let o = c * CX;
+    var contacts = 0u;
     for (var k = 0u; k < nc; k = k + 1u) {
         let m = red[k];
         let delta = r - m.distance;
@@ -586,6 +601,12 @@ fn body_forces(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workg
         rolling = rolling + f.rolling_i;
         elastic = elastic + f.energy;
         load_force = load_force - f.force;
+        if record && contacts < MAX_PATCHES {
+            let pc = o + CX_CONTACTS + 4u * contacts;
+            cand_x[pc] = f64(m.triangle - tri0);
+            set_cx3(pc + 1u, -f.force);
+            contacts = contacts + 1u;
+        }
         load_torque = load_torque + cross_exact(xc - reference, -f.force, one);
         if rolling_in_loads {
             load_torque = load_torque - f.rolling_i;
@@ -606,7 +627,6 @@ fn body_forces(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workg
         cand_hu[u + 5u + s] = select(0u, 1u, new_bonded[s]);
         set_ch3(h0 + 3u * s, new_shear[s]);
     }
-    let o = c * CX;
     set_cx3(o, force);
     set_cx3(o + 3u, torque);
     set_cx3(o + 6u, rolling);
@@ -618,11 +638,15 @@ fn body_forces(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workg
     cand_x[o + 18u] = overlap;
     cand_x[o + 19u] = select(0.0lf, 1.0lf, touching);
     cand_x[o + 20u] = f64(triangle);
+    cand_x[o + 21u] = f64(contacts);
 }
 
 // The parts' loads (bodies.rs `body_forces`, its serial sum over the candidates in list order)
 // and the work (`integrate_work`: work += power dt), by one thread, so that every sum runs in
-// the CPU's order. Skipped when the step saw an overlap beyond the limit (no step was made).
+// the CPU's order; then the tools' total force of the step added to the running sum
+// (tilth_dem::engine `LoadSum::add_step`: each body's parts summed from zero, the bodies summed
+// from zero in order, the total added to the sum; the sum before it is kept, for a step the host
+// then diagnoses). Skipped when the step saw an overlap beyond the limit (no step was made).
 @compute @workgroup_size(1)
 fn part_loads() {
     if (atomicLoad(&flags[0]) & (FLAG_OVERLAP | FLAG_BODY_OVERFLOW)) != 0u {
@@ -648,4 +672,20 @@ fn part_loads() {
     for (var q = 0u; q < bp.nparts; q = q + 1u) {
         loads[q * LD + 7u] = loads[q * LD + 7u] + loads[q * LD + 6u] * dt;
     }
+    var total = z;
+    var body_force = z;
+    for (var q = 0u; q < bp.nparts; q = q + 1u) {
+        if q > 0u && mesh_u[bp.part_base + q * PU] != mesh_u[bp.part_base + (q - 1u) * PU] {
+            total = total + body_force;
+            body_force = z;
+        }
+        body_force = body_force + ld3(q * LD);
+    }
+    if bp.nparts > 0u {
+        total = total + body_force;
+    }
+    let sb = max(bp.nparts, 1u) * LD;
+    let sum = ld3(sb);
+    set_ld3(sb + 3u, sum);
+    set_ld3(sb, sum + total);
 }

@@ -47,7 +47,7 @@ const FLAG_REBUILD: u32 = 1u;
 const FLAG_OVERLAP: u32 = 2u;
 // a particle within reach of more triangles of one part than bodies.wgsl holds
 const FLAG_BODY_OVERFLOW: u32 = 16u;
-const CX: u32 = 24u;
+const CX: u32 = 40u;
 
 struct StepParams {
     n: u32,

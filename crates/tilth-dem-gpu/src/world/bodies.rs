@@ -45,9 +45,13 @@ const F_BODIES: usize = 8;
 pub(super) const CU: usize = 4;
 pub(super) const CHU: usize = 12;
 pub(super) const CHF: usize = 12;
-pub(super) const CX: usize = 24;
+pub(super) const CX: usize = 40;
+/// First per-contact slot of a candidate's outputs (part-local triangle, force on the tool).
+const CX_CONTACTS: usize = 24;
 /// f64 per part load.
 pub(super) const LD: usize = 8;
+/// f64 of the tools' running load sum after the part loads (sum, sum before the last step).
+pub(super) const LOAD_SUM: usize = 8;
 const NO_NEIGHBOUR: u32 = u32::MAX;
 
 /// One candidate's history in the serde form of `tilth_dem::bodies` `Candidate` (what
@@ -188,7 +192,7 @@ impl BodyLists {
                 parts.extend_from_slice(&[
                     bi as u32,
                     p.material as u32,
-                    b.include_rolling_in_loads as u32,
+                    b.include_rolling_in_loads as u32 | (b.record_triangle_forces as u32) << 1,
                     t0,
                 ]);
                 t0 += m.triangle_count() as u32;
@@ -367,6 +371,13 @@ impl BodyLists {
         if !self.on {
             return;
         }
+        self.write_loads(world, loads);
+        self.write_histories(world, hu, hf);
+    }
+
+    /// Writes the device's part loads (`loads`: force, torque, power, work of each part) into
+    /// the mirror's bodies.
+    pub fn write_loads(&self, world: &mut World, loads: &[f64]) {
         let mut k = 0;
         for b in world.device_bodies_mut() {
             for p in &mut b.parts {
@@ -379,6 +390,10 @@ impl BodyLists {
                 k += 1;
             }
         }
+    }
+
+    /// Writes the device's candidate histories (`hu`, `hf`) into the mirror.
+    fn write_histories(&self, world: &mut World, hu: &[u32], hf: &[f64]) {
         let mut saved = Saved::default();
         for c in 0..self.ncand {
             let u = &hu[c * CHU..(c + 1) * CHU];
@@ -411,6 +426,47 @@ impl BodyLists {
             .and_then(serde_json::from_value)
             .expect("the serde form of bodies.rs SavedBodies");
         world.device_load_saved_bodies(saved);
+    }
+
+    /// Offset (f64) of the running load sum in the loads buffer (after the part loads).
+    pub fn load_sum_at(&self) -> usize {
+        self.nparts.max(1) * LD
+    }
+
+    /// Whether a body records per-triangle forces (`record_triangle_forces`).
+    pub fn records_triangles(&self, world: &World) -> bool {
+        self.on && world.bodies().iter().any(|b| b.record_triangle_forces)
+    }
+
+    /// Fills the per-triangle forces of the bodies that record them
+    /// (`BodyPart::triangle_force`) from the device's outputs `cx` of the last evaluation, as
+    /// `tilth_dem::bodies::body_forces` fills them: zeroed, then each touching candidate's
+    /// first contacts added, candidates in list order (body, slot, part: the CPU's order of its
+    /// touching candidates, so the sums are the CPU's bit for bit).
+    pub fn triangle_forces(&self, world: &mut World, cx: &[f64]) {
+        let bodies = world.device_bodies_mut();
+        for b in bodies.iter_mut().filter(|b| b.record_triangle_forces) {
+            for p in &mut b.parts {
+                p.triangle_force.clear();
+                p.triangle_force
+                    .resize(p.mesh.triangle_count(), DVec3::ZERO);
+            }
+        }
+        for c in 0..self.ncand {
+            let o = c * CX;
+            if cx[o + 19] == 0.0 {
+                continue;
+            }
+            let (_, body, part) = self.ids[c];
+            let p = &mut bodies[body as usize].parts[part as usize];
+            if p.triangle_force.is_empty() {
+                continue;
+            }
+            for k in 0..cx[o + 21] as usize {
+                let e = o + CX_CONTACTS + 4 * k;
+                p.triangle_force[cx[e] as usize] += DVec3::new(cx[e + 1], cx[e + 2], cx[e + 3]);
+            }
+        }
     }
 
     /// The contacts of the last evaluation from the device's outputs `cx` (as

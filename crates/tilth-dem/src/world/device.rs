@@ -129,14 +129,11 @@ pub struct DeviceState<'a> {
 }
 
 impl World {
-    /// Whether a device backend can run this world today, or what it lacks.
+    /// Whether a device backend can run this world today, or what it lacks. Per-triangle tool
+    /// forces (`record_triangle_forces`) are on the device: it keeps each candidate's contact
+    /// forces with their triangles and fills [`crate::bodies::BodyPart::triangle_force`] from
+    /// them in the CPU's order when its mirror is read.
     pub fn device_unsupported(&self) -> Option<String> {
-        if let Some(b) = self.bodies.iter().find(|b| b.record_triangle_forces) {
-            return Some(format!(
-                "body '{}' records per-triangle forces (record_triangle_forces, the ParaView frames of `output.vtk`): not on the device backend",
-                b.name
-            ));
-        }
         if self.config.sleep.is_some() {
             return Some(
                 "sleeping particles ([performance] sleep) are not on the device backend".into(),
