@@ -26,7 +26,7 @@ pub mod world;
 pub use contact::{ContactBatch, ContactKernel, ContactResults, PairTable};
 pub use device::{GpuContext, REQUIRED_FEATURES};
 pub use error::GpuError;
-pub use world::{GpuWorld, ListBuilds};
+pub use world::{CandidateBuilds, GpuWorld, ListBuilds};
 
 /// The test policy of issue 15 for tests that need a device: the context, or `None` after
 /// printing why the test is skipped. Under `CI=true` a missing device is a failure (panics with

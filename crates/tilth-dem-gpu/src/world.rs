@@ -15,8 +15,8 @@
 //!
 //! One step on the device (the CPU's `World::step`, kernel by kernel):
 //! `kick_drift` (½ kick, velocity prediction, drift, rebuild test) → [device build, or host
-//! build and upload; the tool candidates rebuilt on the host when due, the tools' frames of
-//! the step uploaded] →
+//! build and upload; the tool candidates rebuilt when due (on the device, `world/tool_lists.rs`,
+//! or at an upload on the host), the tools' frames of the step uploaded] →
 //! `pair_forces` → `wall_forces` → `body_forces` → `gather_kick` (each particle sums its
 //! contacts in a fixed order, the rolling clamp, ½ kick) → `part_loads` (the tools' loads and
 //! work). The forces of one step and the next step's `kick_drift`
@@ -56,9 +56,11 @@ use crate::error::GpuError;
 
 mod bodies;
 mod lists;
+mod tool_lists;
 use bodies::BodyLists;
 pub use lists::ListBuilds;
 use lists::{grow, ListBuild, RW};
+pub use tool_lists::CandidateBuilds;
 
 /// f64 slots per particle in the state buffer (see `shaders/step.wgsl`).
 const ST: usize = 24;
@@ -117,6 +119,22 @@ fn grid(count: usize, workgroup: u32) -> (u32, u32) {
     } else {
         (MAX_GROUPS_X, groups.div_ceil(MAX_GROUPS_X))
     }
+}
+
+/// Kernel `pipeline` with one thread per entry of `count` (none when 0), in workgroups of
+/// `workgroup` threads.
+fn per_thread(
+    pass: &mut wgpu::ComputePass,
+    pipeline: &wgpu::ComputePipeline,
+    count: usize,
+    workgroup: u32,
+) {
+    if count == 0 {
+        return;
+    }
+    let (gx, gy) = grid(count, workgroup);
+    pass.set_pipeline(pipeline);
+    pass.dispatch_workgroups(gx, gy, 1);
 }
 
 /// The step's device buffers, grown (never shrunk) as the lists grow.
@@ -194,6 +212,8 @@ pub struct GpuWorld {
     triangles_fresh: bool,
     /// The last call stopped at the energy check after its step's load was summed.
     energy_stopped: bool,
+    /// The device's tool candidate build.
+    cands: tool_lists::CandidateBuild,
 }
 
 fn to_gpu(e: GpuError) -> EngineError {
@@ -232,6 +252,7 @@ impl GpuWorld {
             < STEP_STORAGE_BUFFERS
                 .max(LIST_STORAGE_BUFFERS)
                 .max(BODY_STORAGE_BUFFERS)
+                .max(tool_lists::TOOL_LIST_STORAGE_BUFFERS)
         {
             return Err(GpuError::Input(format!(
                 "the device allows {have} storage buffers per shader stage; the step kernels bind {STEP_STORAGE_BUFFERS}, the neighbour build {LIST_STORAGE_BUFFERS}, the tool kernels {BODY_STORAGE_BUFFERS}"
@@ -289,6 +310,7 @@ impl GpuWorld {
         }
         let lists = ListBuild::new(dev, workgroup)?;
         let bodies = BodyKernels::new(dev, &world, workgroup, storage)?;
+        let cands = tool_lists::CandidateBuild::new(dev, &world, workgroup)?;
         let table = PairTable::new(world.device_view().laws);
         let init = |label: &str, bytes: &[u8], usage: wgpu::BufferUsages| {
             dev.create_buffer_init(&wgpu::util::BufferInitDescriptor {
@@ -348,6 +370,7 @@ impl GpuWorld {
             cand_x_valid: false,
             triangles_fresh: true,
             energy_stopped: false,
+            cands,
         })
     }
 
@@ -375,6 +398,7 @@ impl GpuWorld {
     /// evaluation (`BodyLists::triangle_forces`), when a body records them and the device
     /// evaluated forces since they were last filled.
     fn download_triangle_forces(&mut self) -> Result<(), GpuError> {
+        self.candidate_rows()?;
         let bl = &self.bodies.lists;
         if self.triangles_fresh || !self.cand_x_valid || !bl.records_triangles(&self.host) {
             return Ok(());
@@ -591,7 +615,11 @@ impl GpuWorld {
         let up = Upload::new(&v, dt);
         // the tool candidates, built from the mirror's positions for the next force evaluation
         let t = self.host.time() + dt;
+        self.candidate_rows()?;
         self.bodies.lists.build(&mut self.host, t);
+        if self.bodies.lists.on {
+            self.cands.builds.host += 1;
+        }
         let dev = &self.ctx.device;
         let q = &self.ctx.queue;
         let mut grown = self.bind.is_none();
@@ -683,15 +711,15 @@ impl GpuWorld {
         Ok(())
     }
 
-    /// Before the forces of a step: the tool candidates rebuilt when due (the state written
-    /// back to the mirror, the lists built there and everything uploaded again), and the
-    /// bodies' frames of the step's force time.
+    /// Before the forces of a step: the tool candidates rebuilt when due (by the device; with
+    /// its build off, the state written back to the mirror, the lists built there and
+    /// everything uploaded again), and the bodies' frames of the step's force time.
     fn bodies_before_forces(&mut self, dt: f64) -> Result<(), GpuError> {
         if !self.bodies.lists.on {
             return Ok(());
         }
         let t = self.host.time() + dt;
-        if self.bodies.lists.due(&self.host, t) {
+        if self.bodies.lists.due(&self.host, t) && !self.device_candidates(t)? {
             self.download()?;
             self.upload(dt)?;
         }
@@ -739,6 +767,7 @@ impl GpuWorld {
     /// [`World::body_contacts`] gives them on the CPU; the mirror's own list is not kept up
     /// to date by the device: before the device's first evaluation, the mirror's).
     pub fn body_contacts(&mut self) -> Result<Vec<tilth_dem::bodies::BodyContact>, GpuError> {
+        self.candidate_rows()?;
         let bl = &self.bodies.lists;
         if !self.cand_x_valid {
             return Ok(self.host.body_contacts().collect());
@@ -868,6 +897,7 @@ impl GpuWorld {
             *x = DVec3::new(state[o], state[o + 1], state[o + 2]);
         }
         self.host.device_lists_written();
+        self.candidate_rows()?;
         let bl = &self.bodies.lists;
         if bl.on {
             let b = &self.bufs;

@@ -15,7 +15,7 @@ use tilth_dem::{
     CohesionArea, DVec3, Domain, Engine, Interaction, JkrVariant, LinearCohesion, Material,
     MaterialTable, NormalModel, RollingModel, Wall, World, WorldConfig,
 };
-use tilth_dem_gpu::{context_or_skip, GpuWorld};
+use tilth_dem_gpu::{context_or_skip, CandidateBuilds, GpuWorld};
 use tilth_geom::{shapes, MotionSchedule, MotionSegment, Pose};
 
 const SOIL: Material = Material {
@@ -433,4 +433,56 @@ fn per_triangle_forces_on_the_device_are_the_cpus() {
     );
     assert!(touched >= 5, "{touched} triangles loaded");
     assert!(worst <= 1e-9, "per-triangle forces differ by {worst:e}");
+}
+
+/// The tool candidate lists built on the device are the host's: every device build over 300
+/// steps of the rotor cutting the bed is checked against the host's build of the same state
+/// (candidates, order, near triangles, carried histories, each particle's candidates); the
+/// runs with the device build (checked or not) and with every build on the host are the same
+/// bits; the counters show the builds were the device's, with no host fallback beyond the
+/// upload's.
+#[test]
+fn tool_candidates_built_on_the_device_are_the_hosts() {
+    let Some(ctx) = context_or_skip("tool_candidates_built_on_the_device_are_the_hosts") else {
+        return;
+    };
+    let (w, dt) = bed();
+    let steps = 300;
+    let mut checked = GpuWorld::new(ctx, w).unwrap();
+    checked.set_verify_candidates(true);
+    checked.run(dt, steps).unwrap();
+    let cb = checked.candidate_builds();
+    let mut device = GpuWorld::new(tilth_dem_gpu::GpuContext::new().unwrap(), bed().0).unwrap();
+    device.run(dt, steps).unwrap();
+    let mut host = GpuWorld::new(tilth_dem_gpu::GpuContext::new().unwrap(), bed().0).unwrap();
+    host.set_device_candidates(false);
+    host.run(dt, steps).unwrap();
+    let hb = host.candidate_builds();
+    let touching = host.body_contacts().unwrap();
+    eprintln!(
+        "candidate builds: checked {cb:?}, device {:?}, host {hb:?}; {} touching",
+        device.candidate_builds(),
+        touching.len()
+    );
+    assert!(cb.device >= 5, "{cb:?}");
+    assert_eq!(cb.verified, cb.device, "every device build checked");
+    assert_eq!(
+        device.candidate_builds(),
+        CandidateBuilds { verified: 0, ..cb }
+    );
+    assert_eq!(hb.device, 0);
+    assert_eq!(
+        hb.host,
+        cb.host + cb.device,
+        "the host made the same builds"
+    );
+    assert!(!touching.is_empty());
+    assert_eq!(device.body_contacts().unwrap(), touching);
+    let reference = bits(host.world().unwrap());
+    assert_eq!(bits(device.world().unwrap()), reference, "device build");
+    assert_eq!(
+        bits(checked.world().unwrap()),
+        reference,
+        "checked device build"
+    );
 }

@@ -78,6 +78,8 @@ fn bed(sleep: bool) -> (World, f64) {
             speed: 1e-3,
             steps: 10,
             force_change: 0.5,
+            start_s: 0.0,
+            balance: 0.05,
         });
     }
     let mut w = World::new(c, table).unwrap();

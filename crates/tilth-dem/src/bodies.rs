@@ -204,6 +204,8 @@ struct CandidateOut {
     /// Load on the part per contact: (triangle, force) of the first `contacts` entries.
     contacts: u8,
     per_contact: [(u32, DVec3); MAX_PATCHES],
+    /// Evaluated since the candidate was listed (false in a fresh list's entries).
+    evaluated: bool,
 }
 
 /// A particle in contact with a body part at the last force evaluation (for sensors).
@@ -219,6 +221,22 @@ pub struct BodyContact {
     pub normal_force: f64,
     /// Largest overlap (m).
     pub overlap: f64,
+}
+
+/// One candidate of a built list, as a device backend that builds the lists itself compares
+/// its own with the CPU's ([`crate::World::device_body_candidates`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct ListedCandidate {
+    pub slot: u32,
+    pub id: u32,
+    pub body: u16,
+    pub part: u16,
+    /// Touched patches carried (`patches` of `patch` and `history` are in use).
+    pub patches: u8,
+    pub patch: [u32; MAX_PATCHES],
+    pub history: [ContactHistory; MAX_PATCHES],
+    /// The part's triangles near the particle at the build (part-local, the BVH's order).
+    pub near: Vec<u32>,
 }
 
 /// What a checkpoint keeps of the bodies: contact histories and the work done per part.
@@ -353,19 +371,8 @@ impl BodyContacts {
         // particles are passed over without a transform.
         self.boxes.clear();
         self.boxes.extend(body.parts.iter().map(|part| {
-            let bb = part.mesh.bounding_box();
-            let (mut lo, mut hi) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
-            for c in 0..8 {
-                let corner = DVec3::new(
-                    if c & 1 == 0 { bb.min.x } else { bb.max.x },
-                    if c & 2 == 0 { bb.min.y } else { bb.max.y },
-                    if c & 4 == 0 { bb.min.z } else { bb.max.z },
-                );
-                let w = pose.transform_point(corner);
-                lo = lo.min(w);
-                hi = hi.max(w);
-            }
-            (lo, hi, bb)
+            let (lo, hi) = part_world_box(&pose, &part.mesh);
+            (lo, hi, part.mesh.bounding_box())
         }));
         let boxes = &self.boxes;
         let n = k.pos.len().min(ids.len());
@@ -443,6 +450,27 @@ impl BodyContacts {
         set.carried = 0.0;
     }
 
+    /// Every body's candidates in list order (body, slot, part) with their near triangles
+    /// (read only).
+    pub(crate) fn listed(&self) -> Vec<ListedCandidate> {
+        self.sets
+            .iter()
+            .flat_map(|s| {
+                s.cand.iter().enumerate().map(|(ci, c)| ListedCandidate {
+                    slot: c.slot,
+                    id: c.id,
+                    body: c.body,
+                    part: c.part,
+                    patches: c.patches,
+                    patch: c.patch,
+                    history: c.history,
+                    near: s.near_tris[s.near_start[ci] as usize..s.near_start[ci + 1] as usize]
+                        .to_vec(),
+                })
+            })
+            .collect()
+    }
+
     /// The state a checkpoint keeps.
     pub fn save(&self, bodies: &[Body]) -> SavedBodies {
         SavedBodies {
@@ -516,7 +544,10 @@ fn candidate_forces(
     let law = &k.laws[k.material[i] as usize * k.nm + part.material as usize];
     let (reference, omega_b) = (frame.reference, frame.velocity.omega);
     let wi = k.omega[i];
-    let mut out = CandidateOut::default();
+    let mut out = CandidateOut {
+        evaluated: true,
+        ..CandidateOut::default()
+    };
     let mut new_patch = [0u32; MAX_PATCHES];
     let mut new_hist = [ContactHistory::default(); MAX_PATCHES];
     let mut kept = 0usize;
@@ -582,6 +613,24 @@ fn candidate_forces(
     out
 }
 
+/// A part's box in the world at `pose` (m): the box of its body-frame bounding box's eight
+/// corners moved, which holds every triangle of the part (the candidate build's prefilter).
+pub fn part_world_box(pose: &Pose, mesh: &Mesh) -> (DVec3, DVec3) {
+    let bb = mesh.bounding_box();
+    let (mut lo, mut hi) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
+    for c in 0..8 {
+        let corner = DVec3::new(
+            if c & 1 == 0 { bb.min.x } else { bb.max.x },
+            if c & 2 == 0 { bb.min.y } else { bb.max.y },
+            if c & 4 == 0 { bb.min.z } else { bb.max.z },
+        );
+        let w = pose.transform_point(corner);
+        lo = lo.min(w);
+        hi = hi.max(w);
+    }
+    (lo, hi)
+}
+
 /// Body forces at time `t`: adds to the particle accumulators, fills the part loads.
 /// Candidates are evaluated in parallel into per-candidate buffers and summed in candidate
 /// order, so the result is the same for any thread count.
@@ -622,11 +671,16 @@ pub(crate) fn body_forces(
         let eval = |(ci, (c, o)): (usize, (&mut Candidate, &mut CandidateOut)),
                     scratch: &mut Vec<MeshContact>| {
             let b = c.body as usize;
-            // particles listed near a moving body stay (or wake) up
             if let Some(sl) = k.sleep {
                 let v = &frames[b].velocity;
                 if v.linear != DVec3::ZERO || v.omega != DVec3::ZERO {
+                    // particles listed near a moving body stay (or wake) up
                     sl.wake(c.slot as usize);
+                } else if o.evaluated && !sl.evaluate_all && sl.asleep[c.slot as usize] != 0 {
+                    // A sleeper against a body at rest: neither moves, so the contact is
+                    // frozen like a pair of two sleepers. Its last evaluation stands (forces,
+                    // loads, history), without the mesh query.
+                    return;
                 }
             }
             let near = &near_tris[near_start[ci] as usize..near_start[ci + 1] as usize];

@@ -135,8 +135,9 @@ pub(crate) fn drift(
 
 /// The sleep state machine of `WorldConfig::sleep`, run after the second kick. Deterministic:
 /// each particle reads only its own state and flags.
-/// - An awake particle slower than `speed` (m/s, |v| and |ω|R) counts a quiet step; after
-///   `steps` of them it falls asleep with v = ω = 0.
+/// - An awake particle slower than `speed` (m/s, |v| and |ω|R) whose contacts carry its weight
+///   (net force |F + m g| below `balance` × m|g|) counts a quiet step; after `steps` of them it
+///   falls asleep with v = ω = 0.
 /// - A sleeper's contact force F is the sum over its awake partners (pairs of two sleepers are
 ///   frozen: neither moves). It takes F as its reference F_ref on the step after it fell
 ///   asleep, and wakes when its imbalance D = F − F_ref exceeds `force_change` × its weight
@@ -151,6 +152,8 @@ pub(crate) struct SleepStep<'a> {
     pub speed: f64,
     pub steps: u32,
     pub force_change: f64,
+    /// Net force, in weights, below which a slow particle counts as quiet.
+    pub balance: f64,
     pub radius: &'a [f64],
     pub mass: &'a [f64],
     pub gravity: DVec3,
@@ -255,7 +258,14 @@ impl SleepStep<'_> {
         }
         let s2 = self.speed * self.speed;
         let r = self.radius[i];
-        if st.vel[l].length_squared() < s2 && st.omega[l].length_squared() * r * r < s2 {
+        // quiet: slow, and its contacts carry its weight (net force below `balance` weights),
+        // so that it is not frozen in mid-oscillation
+        let weight = self.mass[i] * self.gravity.length();
+        let net = st.force[l] + self.mass[i] * self.gravity;
+        if st.vel[l].length_squared() < s2
+            && st.omega[l].length_squared() * r * r < s2
+            && net.length_squared() < (self.balance * weight).powi(2)
+        {
             st.quiet[l] = st.quiet[l].saturating_add(1);
             if st.quiet[l] >= self.steps {
                 st.asleep[l] = 1;

@@ -49,8 +49,8 @@ pub use size_distribution::SizeDistribution;
 pub use timestep::TimeStep;
 pub use walls::{Boundary, Plane, PlaneExtent, Wall};
 pub use world::{
-    default_force_change, Checkpoint, ContactInfo, DeviceState, DeviceView, Other, Sleep, World,
-    WorldConfig,
+    default_balance, default_force_change, Checkpoint, ContactInfo, DeviceState, DeviceView, Other,
+    Sleep, World, WorldConfig,
 };
 
 pub use glam::DVec3;

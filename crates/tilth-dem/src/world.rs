@@ -80,6 +80,22 @@ pub struct Sleep {
     /// Change of a sleeper's contact force that wakes it, in units of its weight m|g|, > 0.
     #[serde(default = "default_force_change")]
     pub force_change: f64,
+    /// Simulated time (s, ≥ 0) from which particles may fall asleep. Before it the engine
+    /// steps exactly as without sleep (the same bits), so a run can confine the approximation
+    /// to a phase, e.g. after the tools have stopped.
+    #[serde(default)]
+    pub start_s: f64,
+    /// Net force (contacts and weight), in units of the particle's weight m|g|, below which a
+    /// slow particle counts as quiet, in (0, 1]: a particle is not frozen in mid-oscillation
+    /// (a block frozen on speed alone loads the plate under it 10 % above its weight, measured
+    /// in `tests/sleep.rs`).
+    #[serde(default = "default_balance")]
+    pub balance: f64,
+}
+
+/// Default [`Sleep::balance`]: 5 % of the particle's weight.
+pub fn default_balance() -> f64 {
+    0.05
 }
 
 /// Default [`Sleep::force_change`]: half the particle's weight.
@@ -149,6 +165,20 @@ impl WorldConfig {
         if let Some(sl) = self.sleep {
             positive("config.sleep.speed", sl.speed)?;
             positive("config.sleep.force_change", sl.force_change)?;
+            if !(sl.balance > 0.0 && sl.balance <= 1.0) {
+                return Err(DemError::out_of_range(
+                    "config.sleep.balance",
+                    sl.balance,
+                    "(0, 1]",
+                ));
+            }
+            if !(sl.start_s >= 0.0 && sl.start_s.is_finite()) {
+                return Err(DemError::out_of_range(
+                    "config.sleep.start_s",
+                    sl.start_s,
+                    "[0, ∞) s",
+                ));
+            }
             if sl.steps == 0 {
                 return Err(DemError::out_of_range(
                     "config.sleep.steps",
@@ -640,6 +670,12 @@ impl World {
         self.config.threads > 1
     }
 
+    /// The sleep rule in force during the step that starts now: none before
+    /// [`Sleep::start_s`], so that until then the step is the exact engine's.
+    fn sleep_now(&self) -> Option<Sleep> {
+        self.config.sleep.filter(|sl| self.time >= sl.start_s)
+    }
+
     /// The kicks, the drift, the rolling clamp and the sleep step are memory-bound streams;
     /// splitting one costs a fork–join (≈ 10 µs), which pays off above ≈ 16,000 particles
     /// (a pass over them moves ≈ 1 MB). Element-wise: the same bits either way.
@@ -651,6 +687,7 @@ impl World {
     /// prediction the force laws use for damping and friction.
     fn kick(&mut self, half_dt: f64, predict: bool) {
         let par = self.parallel_stream();
+        let sleep = self.sleep_now();
         let p = &mut self.particles;
         let k = KickIn {
             force: &p.force,
@@ -659,7 +696,7 @@ impl World {
             inv_inertia: &p.inv_inertia,
             gravity: self.config.gravity,
             half_dt,
-            asleep: self.config.sleep.map(|_| &p.asleep[..]),
+            asleep: sleep.map(|_| &p.asleep[..]),
         };
         if predict {
             integrate::kick_predict(&k, &mut p.vel, &mut p.omega, &mut p.vel_pred, par);
@@ -670,7 +707,7 @@ impl World {
 
     /// The sleep state machine after the second kick (see [`Sleep`]).
     fn settle_sleepers(&mut self) {
-        let Some(sl) = self.config.sleep else {
+        let Some(sl) = self.sleep_now() else {
             return;
         };
         let par = self.parallel_stream();
@@ -679,6 +716,7 @@ impl World {
             speed: sl.speed,
             steps: sl.steps,
             force_change: sl.force_change,
+            balance: sl.balance,
             radius: &p.radius,
             mass: &p.mass,
             gravity: self.config.gravity,
@@ -715,6 +753,7 @@ impl World {
     fn compute_forces(&mut self, dt: f64, t: f64) -> Result<(), Diagnosis> {
         let par = self.parallel();
         let shifts = image_shifts(&self.config.domain);
+        let sleep = self.sleep_now();
         let p = &mut self.particles;
         let k = Kernel {
             pos: &p.pos,
@@ -732,7 +771,7 @@ impl World {
             dt,
             overlap_limit: self.config.max_overlap_fraction,
             geometry_overlap_limit: self.config.max_geometry_overlap_fraction,
-            sleep: self.config.sleep.map(|sl| forces::SleepView {
+            sleep: sleep.map(|sl| forces::SleepView {
                 asleep: &p.asleep,
                 changed: &p.sleep_changed,
                 wake: &self.wake,

@@ -10,6 +10,8 @@ const SLEEP: Sleep = Sleep {
     speed: 2e-3,
     steps: 200,
     force_change: 0.5,
+    start_s: 0.0,
+    balance: 0.05,
 };
 
 /// 6 × 6 × 6 soil spheres (R = 4 mm) on a jittered lattice of spacing 2.02 R, periodic in x and
@@ -220,5 +222,154 @@ fn a_bond_loaded_slower_than_the_sleep_speed_wakes_the_sleeper_it_pulls() {
     assert!(
         speed_only < 0.5 * exact,
         "the speed rule alone let them follow: {speed_only:.3e} m"
+    );
+}
+
+/// `Sleep::start_s`: until the start time the step is the exact engine's, bit for bit (no
+/// particle sleeps, none is skipped); from then on the pack falls asleep as with sleep from
+/// t = 0.
+#[test]
+fn sleep_from_a_start_time_is_the_exact_engine_until_then() {
+    let before = 4000;
+    let (mut exact, dt) = pack(2, None);
+    // sleep begins with the step that starts at step `before` (time = Σ dt, so half a step of
+    // margin)
+    let late = Sleep {
+        start_s: (before as f64 - 0.5) * dt,
+        ..SLEEP
+    };
+    let (mut sleepy, _) = pack(2, Some(late));
+    exact.run(dt, before).unwrap();
+    sleepy.run(dt, before).unwrap();
+    assert_eq!(bits(&exact), bits(&sleepy), "differs before the start time");
+    assert_eq!(sleepy.particles().asleep_count(), 0);
+    // settled by ≈ 0.4 s (see the test above): then the pack sleeps
+    sleepy.run(dt, 12000).unwrap();
+    let (n, asleep) = (sleepy.particles().len(), sleepy.particles().asleep_count());
+    assert!(
+        asleep * 10 >= 9 * n,
+        "{asleep} of {n} asleep after the start"
+    );
+}
+
+const STEEL: tilth_dem::Material = tilth_dem::Material {
+    density: 7865.0,
+    poisson: 0.3,
+    shear_modulus: 7.9e10,
+};
+
+/// A 4 × 4 × 3 block of the paper's soil spheres (JKR γ = 61.55 J/m², CDT rolling) on a
+/// stationary triangulated steel plate (a tool at rest), no walls. `energy_every`: the
+/// engine's energy-check interval (every such step evaluates every contact afresh).
+fn block_on_a_plate(sleep: Option<Sleep>, energy_every: u64) -> (World, f64) {
+    use tilth_dem::bodies::{Body, BodyPart};
+    use tilth_dem::{Domain, Interaction, MaterialTable, NormalModel, WorldConfig};
+    let jkr = Interaction {
+        normal: NormalModel::Jkr {
+            surface_energy: 61.55,
+            variant: JkrVariant::Edem,
+        },
+        ..hertz(0.45, 0.5, 0.09)
+    };
+    let table = MaterialTable::new(
+        &[SOIL, STEEL],
+        &[
+            ((0, 0), jkr),
+            ((0, 1), hertz(0.375, 0.81, 0.25)),
+            ((1, 1), hertz(0.5, 0.3, 0.01)),
+        ],
+    )
+    .unwrap();
+    let d = Domain::new(
+        DVec3::new(-0.06, -0.06, -0.01),
+        DVec3::new(0.06, 0.06, 0.1),
+        [false; 3],
+    )
+    .unwrap();
+    let mut c = WorldConfig::new(d);
+    c.sleep = sleep;
+    c.energy_check_interval = energy_every;
+    let mut w = World::new(c, table).unwrap();
+    let m = tilth_geom::shapes::plate(
+        "plate",
+        DVec3::new(-0.05, -0.05, 0.0),
+        DVec3::X,
+        DVec3::Y,
+        0.1,
+        0.1,
+        0.01,
+    )
+    .unwrap();
+    w.add_body(Body::new(
+        "plate",
+        vec![BodyPart::new("plate", m, 1)],
+        tilth_geom::MotionSchedule::stationary(),
+        DVec3::ZERO,
+    ))
+    .unwrap();
+    let a = 2.02 * R;
+    for k in 0..3 {
+        for j in 0..4 {
+            for i in 0..4 {
+                let x = DVec3::new(
+                    (i as f64 - 1.5) * a,
+                    (j as f64 - 1.5) * a,
+                    (k as f64 + 0.5) * a,
+                );
+                w.add_particle(x, R, 0).unwrap();
+            }
+        }
+    }
+    let dt = w.time_step(0.05).unwrap().dt;
+    (w, dt)
+}
+
+/// Sleepers resting on a body at rest keep their frozen contacts with it (not evaluated, like
+/// a pair of two sleepers): the plate still carries the block's weight, as in the exact
+/// engine, and the block rests where it does when every contact is evaluated every step.
+#[test]
+fn sleepers_on_a_tool_at_rest_keep_loading_it_with_their_weight() {
+    let steps = 16000;
+    let (mut exact, dt) = block_on_a_plate(None, 100);
+    let (mut frozen, _) = block_on_a_plate(Some(SLEEP), 100);
+    let (mut fresh, _) = block_on_a_plate(Some(SLEEP), 1);
+    for w in [&mut exact, &mut frozen, &mut fresh] {
+        w.run(dt, steps).unwrap();
+    }
+    let n = frozen.particles().len();
+    let weight: f64 = frozen.particles().mass.iter().sum::<f64>() * 9.81;
+    assert!(frozen.particles().asleep_count() * 10 >= 9 * n);
+    let load = |w: &World| w.bodies()[0].force();
+    for (name, w) in [("exact", &exact), ("fresh", &fresh), ("frozen", &frozen)] {
+        let f = load(w);
+        eprintln!(
+            "{name}: plate load {:.7e} N against the weight {weight:.7e} N, {} of {n} asleep",
+            -f.z,
+            w.particles().asleep_count()
+        );
+        assert!(f.x.abs() + f.y.abs() < 1e-3 * weight, "{name}: {f}");
+    }
+    // the exact engine: the plate carries the block
+    let f = load(&exact);
+    assert!((-f.z - weight).abs() < 1e-4 * weight, "exact: {f}");
+    // asleep: the block is frozen where it was quiet and balanced, each particle's net force
+    // under 5 % of its weight; so is the sum the plate carries (on speed alone: 10 % over)
+    let f = load(&frozen);
+    assert!((-f.z - weight).abs() < 0.05 * weight, "frozen: {f}");
+    // the frozen contacts are what evaluating them again gives
+    let (a, b) = (load(&fresh), load(&frozen));
+    assert!(
+        (a - b).length() < 1e-9 * weight,
+        "frozen {b} against evaluated {a}"
+    );
+    let (a, b) = (positions(&fresh), positions(&frozen));
+    let worst = a
+        .iter()
+        .zip(&b)
+        .map(|(x, y)| (*x - *y).length())
+        .fold(0.0, f64::max);
+    assert!(
+        worst < 1e-3 * R,
+        "frozen contacts moved the block {worst:.3e} m"
     );
 }

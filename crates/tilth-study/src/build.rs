@@ -137,11 +137,24 @@ pub fn world(s: &Scenario) -> Result<World, DemError> {
     config.max_geometry_overlap_fraction = s.safety.max_geometry_overlap_fraction;
     config.skin = s.performance.skin;
     config.body_skin = s.performance.body_skin;
-    config.sleep = s.performance.sleep.map(|sl| tilth_dem::Sleep {
-        speed: sl.speed,
-        steps: sl.steps,
-        force_change: sl.force_change,
-    });
+    // sleep is the CPU engine's speed-up: the GPU backend steps every particle (the exact
+    // engine), so its runs do not fall back to the CPU for it
+    let cpu = s.performance.backend == crate::scenario::Backend::Cpu;
+    config.sleep = s
+        .performance
+        .sleep
+        .filter(|_| cpu)
+        .map(|sl| tilth_dem::Sleep {
+            speed: sl.speed,
+            steps: sl.steps,
+            force_change: sl.force_change,
+            balance: sl.balance,
+            start_s: if sl.after_motion {
+                crate::tools::motion_end_s(s)
+            } else {
+                0.0
+            },
+        });
     let mut world = World::new(config, material_table(s)?)?;
     for w in bin_walls(s, &domain)? {
         world.add_wall(w)?;

@@ -318,11 +318,7 @@ fn plan(s: &Scenario, world: &mut World) -> Result<Plan, RunError> {
         region_area,
         rotor,
         shell_distance: s.sensors.shell_distance,
-        motion_end_s: s
-            .tools
-            .iter()
-            .flat_map(|t| t.motion.iter().map(|m| m.end))
-            .fold(0.0, f64::max),
+        motion_end_s: crate::tools::motion_end_s(s),
         pictures,
         view,
         height_scale: view.1,

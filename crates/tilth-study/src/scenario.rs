@@ -601,8 +601,9 @@ pub struct PerformanceSpec {
     #[serde(default)]
     pub sleep: Option<SleepSpec>,
     /// Engine backend: "cpu" (default) or "gpu" (`tilth_dem_gpu::GpuWorld`, issue 15). The GPU
-    /// backend runs spheres and walls: the bed's settling phases; a phase with tools (the lid
-    /// that presses a bed, the tillage run) stays on the CPU and says so.
+    /// backend runs the bed's settling, the relaxation before tillage and the tillage run with
+    /// its tools; what it cannot run (sleeping particles, the lid that presses a bed) stays on
+    /// the CPU, and the run log says why.
     #[serde(default, skip_serializing_if = "Backend::is_cpu")]
     pub backend: Backend,
 }
@@ -644,9 +645,10 @@ impl Backend {
     }
 }
 
-/// Sleeping particles: slower than `speed` for `steps` steps and not near a moving tool; a
-/// sleeper wakes when a fast neighbour or a moving tool comes near or its contact force changes
-/// by `force_change` × its weight.
+/// Sleeping particles: slower than `speed` for `steps` steps, their contacts carrying their
+/// weight (to `balance`), and not near a moving tool; a sleeper wakes when a fast neighbour or a
+/// moving tool comes near or its contact force changes by `force_change` × its weight. A CPU
+/// speed-up: on the GPU backend every particle is stepped (the exact engine).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SleepSpec {
@@ -663,6 +665,27 @@ pub struct SleepSpec {
     /// paper's 4 mm soil, 0.3 % of a JKR bond's pull-off force) wakes its anchor.
     #[serde(default = "tilth_dem::default_force_change")]
     pub force_change: f64,
+    /// Sleep only once every tool has stopped (the end of the last `tools.motion`): until then
+    /// the run is the exact engine's, bit for bit. Default false (sleep from t = 0).
+    /// Net force, in units of the particle's weight, below which a slow particle counts as
+    /// quiet, in (0, 1]. Default 0.05: a particle is not frozen in mid-oscillation.
+    #[serde(
+        default = "tilth_dem::default_balance",
+        skip_serializing_if = "is_default_balance"
+    )]
+    pub balance: f64,
+    #[serde(default, skip_serializing_if = "is_false")]
+    pub after_motion: bool,
+}
+
+fn is_false(b: &bool) -> bool {
+    !*b
+}
+
+/// Left out of the canonical scenario at its default, so that runs recorded before the field
+/// existed resume.
+fn is_default_balance(b: &f64) -> bool {
+    *b == tilth_dem::default_balance()
 }
 
 fn default_sleep_speed() -> f64 {

@@ -207,3 +207,12 @@ pub fn extent_at(body: &Body, t: f64) -> (DVec3, DVec3) {
             |(lo, hi), w| (lo.min(w), hi.max(w)),
         )
 }
+
+/// When the last of the tools' motions ends (s): the tools are at rest from then on (0 for a
+/// scenario whose tools never move).
+pub fn motion_end_s(s: &Scenario) -> f64 {
+    s.tools
+        .iter()
+        .flat_map(|t| t.motion.iter().map(|m| m.end))
+        .fold(0.0, f64::max)
+}

@@ -477,6 +477,7 @@ pub fn scenario(s: &Scenario) -> Vec<FieldError> {
             0.0,
             1000.0,
         );
+        c.half_open("performance.sleep.balance", sl.balance, 0.0, 1.0);
         if !(1..=1_000_000).contains(&sl.steps) {
             c.push("performance.sleep.steps", sl.steps, "[1, 1000000]");
         }

@@ -309,3 +309,35 @@ fn bad_missing(text: &str) -> String {
         Ok(_) => panic!("a missing file must be refused"),
     }
 }
+
+/// `[performance] sleep`: a balance outside (0, 1] is refused naming the field; `after_motion`
+/// starts the sleep rule when the last tool motion ends (the default scenario's rotor stops at
+/// 0.5 s), and a sleep table at its defaults adds nothing to the run's recorded scenario.
+#[test]
+fn sleep_after_the_motion_starts_when_the_tools_stop() {
+    let text = shipped("default").unwrap();
+    let bad = format!("{text}\n[performance.sleep]\nbalance = 0.0\n");
+    assert!(invalid_fields(&bad).contains(&(
+        "performance.sleep.balance".to_string(),
+        "(0, 1]".to_string()
+    )));
+    let late = format!("{text}\n[performance.sleep]\nafter_motion = true\n");
+    let s = Scenario::from_toml_str(&late, "default").unwrap();
+    let w = tilth_study::build::world(&s).unwrap();
+    let sl = w.config().sleep.unwrap();
+    assert_eq!(sl.start_s, 0.5);
+    assert_eq!(sl.balance, tilth_dem::default_balance());
+    let plain = format!("{text}\n[performance.sleep]\n");
+    let s = Scenario::from_toml_str(&plain, "default").unwrap();
+    assert_eq!(
+        tilth_study::build::world(&s)
+            .unwrap()
+            .config()
+            .sleep
+            .unwrap()
+            .start_s,
+        0.0
+    );
+    let canonical = toml::to_string(&s).unwrap();
+    assert!(!canonical.contains("after_motion") && !canonical.contains("balance"));
+}

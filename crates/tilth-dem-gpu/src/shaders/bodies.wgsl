@@ -5,8 +5,8 @@
 // CPU's bit for bit. The host concatenates law.wgsl in front of this file.
 //
 // The candidate lists — (particle, body, part) with the part's triangles within the body skin,
-// in body, slot, part order — are built by the host (world/bodies.rs) at its own frequency and
-// uploaded with their per-patch histories; the bodies' poses and velocity fields of each step
+// in body, slot, part order — are built by the host (world/bodies.rs) at an upload, else by the
+// device (tool_lists.wgsl), at the host's frequency, with their per-patch histories; the bodies' poses and velocity fields of each step
 // are computed by the host from the motion schedules and uploaded as `frames`.
 //
 // Per step: body_forces (a thread per candidate: its contacts, reduced to one per touched smooth

@@ -3,11 +3,12 @@
 //! Host and device split. The meshes (corners, normals, edge neighbours, vertex → triangle
 //! lists, smooth patches) are uploaded once, in the body frame. The candidate lists —
 //! (particle, body, part) with the part's triangles within the body skin, in body, slot, part
-//! order, as `tilth_dem::bodies` builds them — are built here on the host from the mirror's
-//! positions (`Mesh::triangles_near`, the BVH in the body frame), with the per-patch histories
-//! carried over by (particle id, body, part), and uploaded; they are rebuilt at every
-//! neighbour build (after which the mirror's positions are downloaded: a particle then has
-//! moved at most one particle skin since the candidate build) and whenever a body's motion
+//! order, as `tilth_dem::bodies` builds them — are built at an upload here on the host from
+//! the mirror's positions (`Mesh::triangles_near`, the BVH in the body frame; the CPU's two box
+//! tests first), with the per-patch histories carried over by (particle id, body, part), and
+//! uploaded; a build that falls due while the state is on the device is made by the device
+//! (`tool_lists.rs`, the same lists). They are rebuilt at every neighbour build (a particle
+//! then has moved at most one particle skin since the candidate build) and whenever a body's motion
 //! since its build, |ΔT| + θ·ρ, plus that skin reaches the body skin. Each step the host
 //! computes every body's pose, reference point and velocity field from its schedule at the
 //! step's force time and uploads them (`frames`, 24 f64 a body). The device evaluates every
@@ -91,7 +92,7 @@ pub(super) struct BodyLists {
     pub part_base: u32,
     pub ntri: u32,
     /// Global part index of (body, part): `part_start[body] + part`.
-    part_start: Vec<u32>,
+    pub part_start: Vec<u32>,
     pub nparts: usize,
     /// Largest distance of a vertex from the body origin, per body (m).
     rho: Vec<f64>,
@@ -102,8 +103,12 @@ pub(super) struct BodyLists {
     built_at: Vec<Pose>,
     /// A neighbour build happened since the candidate build (slots may have changed).
     pub stale: bool,
-    /// Candidate builds so far.
+    /// Candidate builds so far (host and device).
     pub builds: u64,
+    /// The last build was the device's: the host's rows and keys (`cand_u`, `ids`) are not
+    /// read back yet ([`BodyLists::set_rows`]; `cand_hu`, `cand_h`, `body_idx` and the near
+    /// triangles stay on the device).
+    pub rows_stale: bool,
     /// The last build's lists, as uploaded.
     pub cand_u: Vec<u32>,
     pub cand_hu: Vec<u32>,
@@ -229,6 +234,7 @@ impl BodyLists {
     /// written back to it).
     pub fn build(&mut self, world: &mut World, t: f64) {
         self.stale = false;
+        self.rows_stale = false;
         if !self.on {
             self.ncand = 0;
             self.body_idx.clear();
@@ -264,9 +270,15 @@ impl BodyLists {
             self.built_at[b] = pose;
             for i in 0..n {
                 let reach = p.radius[i] + self.skin;
-                let xb = pose.inverse_transform_point(p.pos[i]);
+                let xw = p.pos[i];
+                let xb = pose.inverse_transform_point(xw);
                 let r3 = DVec3::splat(reach);
                 for (q, part) in body.parts.iter().enumerate() {
+                    // the CPU's two box tests: the part's box in the world, then in the body
+                    let (lo, hi) = tilth_dem::bodies::part_world_box(&pose, &part.mesh);
+                    if xw.cmplt(lo - r3).any() || xw.cmpgt(hi + r3).any() {
+                        continue;
+                    }
                     let bb = part.mesh.bounding_box();
                     if xb.cmplt(bb.min - r3).any() || xb.cmpgt(bb.max + r3).any() {
                         continue;
@@ -322,8 +334,63 @@ impl BodyLists {
         }
     }
 
+    /// The state a device build at time `t` (s) starts from, as [`BodyLists::build`] sets it,
+    /// and its per-build inputs into `out` (`build_f` of `shaders/tool_lists.wgsl`: skin, 1,
+    /// each body's pose at `t`, each part's world box at it).
+    pub fn device_build_frame(&mut self, world: &World, t: f64, out: &mut Vec<f64>) {
+        self.stale = false;
+        self.builds += 1;
+        self.skin = world.device_body_skin();
+        self.moving = world.skin();
+        out.clear();
+        out.extend_from_slice(&[self.skin, 1.0, 0.0, 0.0]);
+        for (b, body) in world.bodies().iter().enumerate() {
+            let pose = body.pose_at(t);
+            self.built_at[b] = pose;
+            let q = pose.rotation;
+            out.extend_from_slice(&[q.x, q.y, q.z, q.w]);
+            out.extend_from_slice(&pose.translation.to_array());
+            out.push(0.0);
+        }
+        for body in world.bodies() {
+            let pose = body.pose_at(t);
+            for part in &body.parts {
+                let (lo, hi) = tilth_dem::bodies::part_world_box(&pose, &part.mesh);
+                out.extend_from_slice(&lo.to_array());
+                out.extend_from_slice(&hi.to_array());
+            }
+        }
+    }
+
+    /// After a device build of `ncand` candidates: the host's rows are stale until
+    /// [`BodyLists::set_rows`].
+    pub fn device_built(&mut self, ncand: usize) {
+        self.ncand = ncand;
+        self.near_base = (ncand * CU) as u32;
+        self.rows_stale = true;
+    }
+
+    /// The rows of a device build read back (`ncand` × CU: slot, global part, near range):
+    /// the host's rows and (particle id, body, part) keys, as a host build leaves them.
+    pub fn set_rows(&mut self, world: &World, rows: &[u32]) {
+        let id = &world.particles().id;
+        self.cand_u.clear();
+        self.cand_u.extend_from_slice(&rows[..self.ncand * CU]);
+        self.ids.clear();
+        for r in self.cand_u.chunks_exact(CU) {
+            let gp = r[1];
+            let b = self.part_start.partition_point(|&s| s <= gp) - 1;
+            self.ids.push((
+                id[r[0] as usize],
+                b as u16,
+                (gp - self.part_start[b]) as u16,
+            ));
+        }
+        self.rows_stale = false;
+    }
+
     /// First global triangle of global part `gp`.
-    fn tri_base(&self, gp: u32) -> u32 {
+    pub fn tri_base(&self, gp: u32) -> u32 {
         self.mesh_u[self.part_base as usize + gp as usize * PU + 3]
     }
 

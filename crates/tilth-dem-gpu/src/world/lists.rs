@@ -19,7 +19,7 @@
 
 use glam::DVec3;
 
-use super::{buf, grid, GpuWorld, PH, PX, WX};
+use super::{buf, per_thread, GpuWorld, PH, PX, WX};
 use crate::error::GpuError;
 
 /// Threads per workgroup and entries per block of the scans and the box reduction (fixed:
@@ -355,8 +355,8 @@ impl GpuWorld {
             let lb = &self.lists;
             let mut pass = enc.begin_compute_pass(&Default::default());
             pass.set_bind_group(0, lb.bind.as_ref(), &[0]);
-            self.per_thread(&mut pass, K_CHECK, n);
-            self.per_thread(&mut pass, K_WRAP, n);
+            per_thread(&mut pass, &self.lists.pipelines[K_CHECK], n, self.workgroup);
+            per_thread(&mut pass, &self.lists.pipelines[K_WRAP], n, self.workgroup);
             pass.set_pipeline(&lb.pipelines[K_BOUNDS]);
             pass.dispatch_workgroups(nparts as u32, 1, 1);
             pass.set_pipeline(&lb.pipelines[K_BOUNDS_FINAL]);
@@ -487,12 +487,32 @@ impl GpuWorld {
             let lb = &self.lists;
             let mut pass = enc.begin_compute_pass(&Default::default());
             pass.set_bind_group(0, lb.bind.as_ref(), &[0]);
-            self.per_thread(&mut pass, K_BIN_COUNT, n);
+            per_thread(
+                &mut pass,
+                &self.lists.pipelines[K_BIN_COUNT],
+                n,
+                self.workgroup,
+            );
             self.scan(&mut pass, SLOT_CELLS, ncell)?;
             pass.set_bind_group(0, lb.bind.as_ref(), &[0]);
-            self.per_thread(&mut pass, K_BIN_FILL, n);
-            self.per_thread(&mut pass, K_CELL_SORT, ncell);
-            self.per_thread(&mut pass, K_ROW_COUNT, n);
+            per_thread(
+                &mut pass,
+                &self.lists.pipelines[K_BIN_FILL],
+                n,
+                self.workgroup,
+            );
+            per_thread(
+                &mut pass,
+                &self.lists.pipelines[K_CELL_SORT],
+                ncell,
+                self.workgroup,
+            );
+            per_thread(
+                &mut pass,
+                &self.lists.pipelines[K_ROW_COUNT],
+                n,
+                self.workgroup,
+            );
             for slot in [SLOT_ROWS, SLOT_NEW, SLOT_WALLS, SLOT_JROLE] {
                 self.scan(&mut pass, slot, n)?;
             }
@@ -555,9 +575,24 @@ impl GpuWorld {
             let lb = &self.lists;
             let mut pass = enc.begin_compute_pass(&Default::default());
             pass.set_bind_group(0, lb.bind.as_ref(), &[0]);
-            self.per_thread(&mut pass, K_ROW_FILL, n);
-            self.per_thread(&mut pass, K_JROLE_FILL, np);
-            self.per_thread(&mut pass, K_JROLE_SORT, n);
+            per_thread(
+                &mut pass,
+                &self.lists.pipelines[K_ROW_FILL],
+                n,
+                self.workgroup,
+            );
+            per_thread(
+                &mut pass,
+                &self.lists.pipelines[K_JROLE_FILL],
+                np,
+                self.workgroup,
+            );
+            per_thread(
+                &mut pass,
+                &self.lists.pipelines[K_JROLE_SORT],
+                n,
+                self.workgroup,
+            );
         }
         let lb = &self.lists;
         if nnew > 0 {
@@ -587,7 +622,12 @@ impl GpuWorld {
                 let lb = &self.lists;
                 let mut pass = enc.begin_compute_pass(&Default::default());
                 pass.set_bind_group(0, lb.bind.as_ref(), &[0]);
-                self.per_thread(&mut pass, K_SCATTER, nnew);
+                per_thread(
+                    &mut pass,
+                    &self.lists.pipelines[K_SCATTER],
+                    nnew,
+                    self.workgroup,
+                );
             }
             q.submit([enc.finish()]);
         }
@@ -598,16 +638,6 @@ impl GpuWorld {
         q.write_buffer(&self.params, 0, bytemuck::cast_slice(&self.step_params));
         self.host_stale = true;
         Ok(true)
-    }
-
-    /// A kernel of the build with one thread per entry of `count` (none when 0).
-    fn per_thread(&self, pass: &mut wgpu::ComputePass, kernel: usize, count: usize) {
-        if count == 0 {
-            return;
-        }
-        let (gx, gy) = grid(count, self.workgroup);
-        pass.set_pipeline(&self.lists.pipelines[kernel]);
-        pass.dispatch_workgroups(gx, gy, 1);
     }
 
     /// The exclusive scan of the section of parameter slot `slot` (`len` entries; the total

@@ -399,6 +399,25 @@ impl World {
         if self.body_contacts.skin == 0.0 {
             self.body_contacts.skin = self.config.body_skin.unwrap_or(2.5 * self.skin);
         }
+        let mut bc = std::mem::take(&mut self.body_contacts);
+        self.device_body_update(&mut bc, self.time);
+        self.body_contacts = bc;
+    }
+
+    /// The tool candidate lists the CPU's build makes for the force evaluation at time `t`
+    /// (s) from the present positions, every body rebuilt, carrying the histories the mirror
+    /// holds (its own lists are left as they are): for a device backend that builds the lists
+    /// itself to check its build against the CPU's, candidate for candidate.
+    pub fn device_body_candidates(&self, t: f64) -> Vec<crate::bodies::ListedCandidate> {
+        let mut bc = self.body_contacts.clone();
+        bc.skin = self.config.body_skin.unwrap_or(2.5 * self.skin);
+        bc.needs_build = true;
+        self.device_body_update(&mut bc, t);
+        bc.listed()
+    }
+
+    /// `BodyContacts::update` of `bc` at time `t` (s) from the present positions.
+    fn device_body_update(&self, bc: &mut crate::bodies::BodyContacts, t: f64) {
         let shifts = image_shifts(&self.config.domain);
         let p = &self.particles;
         let k = crate::forces::Kernel {
@@ -420,8 +439,7 @@ impl World {
             sleep: None,
         };
         let par = self.config.threads > 1;
-        self.body_contacts
-            .update(&k, &p.id, &self.bodies, self.time, 0.5 * self.skin, par);
+        bc.update(&k, &p.id, &self.bodies, t, 0.5 * self.skin, par);
     }
 
     /// The moving bodies, for a device to write their loads back (`force`, `torque`, `power`,
