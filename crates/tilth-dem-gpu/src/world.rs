@@ -95,6 +95,7 @@ const STEP_WGSL: &str = concat!(
 
 const BODIES_WGSL: &str = concat!(
     include_str!("shaders/law.wgsl"),
+    include_str!("shaders/pose.wgsl"),
     include_str!("shaders/bodies.wgsl")
 );
 
@@ -1226,6 +1227,28 @@ impl Engine for GpuWorld {
     }
 }
 
+/// The record layouts and flag bits the kernels share with the host, as WGSL constants that
+/// [`compute_kernels`] puts in front of every kernel source: the host's constants are the one
+/// definition, so a layout changed here changes on the device too.
+fn layout_wgsl() -> String {
+    [
+        ("ST", ST),
+        ("KN", KN),
+        ("WX", WX),
+        ("WALL_F", WALL_F),
+        ("G_SHIFTS", G_SHIFTS),
+        ("CU", bodies::CU),
+        ("CHU", bodies::CHU),
+        ("CHF", bodies::CHF),
+        ("CX", bodies::CX),
+        ("FLAG_OVERLAP", FLAG_OVERLAP as usize),
+        ("FLAG_BODY_OVERFLOW", FLAG_BODY_OVERFLOW as usize),
+    ]
+    .iter()
+    .map(|(name, v)| format!("const {name}: u32 = {v}u;\n"))
+    .collect()
+}
+
 /// A bind group layout of `entries` and one compute pipeline per entry point in `names` of the
 /// WGSL `source`, with the pipeline-overridable `WORKGROUP` size (call inside a validation
 /// error scope: wgpu reports a bad kernel there).
@@ -1248,7 +1271,7 @@ pub(crate) fn compute_kernels(
     });
     let module = dev.create_shader_module(wgpu::ShaderModuleDescriptor {
         label: Some(label),
-        source: wgpu::ShaderSource::Wgsl(source.into()),
+        source: wgpu::ShaderSource::Wgsl(format!("{}{source}", layout_wgsl()).into()),
     });
     let pipelines = names
         .iter()

@@ -670,6 +670,12 @@ impl World {
         self.config.threads > 1
     }
 
+    /// The skin of the particle–body candidate lists (m): `body_skin`, by default 2.5 × the
+    /// particle skin.
+    fn body_skin(&self) -> f64 {
+        self.config.body_skin.unwrap_or(2.5 * self.skin)
+    }
+
     /// The sleep rule in force during the step that starts now: none before
     /// [`Sleep::start_s`], so that until then the step is the exact engine's.
     fn sleep_now(&self) -> Option<Sleep> {
@@ -754,6 +760,7 @@ impl World {
         let par = self.parallel();
         let shifts = image_shifts(&self.config.domain);
         let sleep = self.sleep_now();
+        let body_skin = self.body_skin();
         let p = &mut self.particles;
         let k = Kernel {
             pos: &p.pos,
@@ -801,7 +808,7 @@ impl World {
         prof.walls_s += lap.lap();
         if !self.bodies.is_empty() {
             if self.body_contacts.skin == 0.0 {
-                self.body_contacts.skin = self.config.body_skin.unwrap_or(2.5 * self.skin);
+                self.body_contacts.skin = body_skin;
             }
             let moving = 0.5 * self.skin;
             let built = self

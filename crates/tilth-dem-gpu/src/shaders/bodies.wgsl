@@ -43,17 +43,15 @@
 
 override WORKGROUP: u32 = 64u;
 
-const ST: u32 = 24u;
-const KN: u32 = 8u;
+// The record layouts and flag bits shared with the host (ST, KN, WX, WALL_F, G_SHIFTS, CU, CHU,
+// CHF, CX, FLAG_OVERLAP, FLAG_BODY_OVERFLOW) are put in front of this source by the host
+// (`world.rs` `layout_wgsl`), from its own constants.
+
 const TF: u32 = 12u;
 const TU: u32 = 8u;
 const PU: u32 = 4u;
 const FR: u32 = 24u;
 const F_BODIES: u32 = 8u;
-const CU: u32 = 4u;
-const CHU: u32 = 12u;
-const CHF: u32 = 12u;
-const CX: u32 = 40u;
 // first per-contact slot of a candidate's outputs
 const CX_CONTACTS: u32 = 24u;
 const LD: u32 = 8u;
@@ -62,8 +60,6 @@ const MAX_PATCHES: u32 = 4u;
 const MAX_NEAR: u32 = 32u;
 const NO_NEIGHBOUR: u32 = 0xffffffffu;
 
-const FLAG_OVERLAP: u32 = 2u;
-const FLAG_BODY_OVERFLOW: u32 = 16u;
 
 // features (tilth_geom::Feature): face 0, edge k 1 + k, vertex k 4 + k
 const FACE: u32 = 0u;
@@ -144,35 +140,8 @@ fn set_ld3(base: u32, v: vec3<f64>) {
     loads[base + 2u] = v.z;
 }
 
-// cross3 with each product multiplied by `one` (1, read from a buffer): a driver that fuses a
-// product into the difference (an FMA, which SPIR-V allows) then rounds it exactly as the CPU.
-fn cross_exact(a: vec3<f64>, b: vec3<f64>, one: f64) -> vec3<f64> {
-    return vec3<f64>(
-        (a.y * b.z) * one - (b.y * a.z) * one,
-        (a.z * b.x) * one - (b.z * a.x) * one,
-        (a.x * b.y) * one - (b.x * a.y) * one,
-    );
-}
-
 fn len2(v: vec3<f64>) -> f64 {
     return dot3(v, v);
-}
-
-// a·b with each product multiplied by `one` (see `cross_exact`).
-fn dot_exact(a: vec3<f64>, b: vec3<f64>, one: f64) -> f64 {
-    return (a.x * b.x) * one + (a.y * b.y) * one + (a.z * b.z) * one;
-}
-
-// glam's DQuat * DVec3 (`mul_vec3`): v (w² − b·b) + b (2 v·b) + (b × v)(2 w), every product
-// guarded by `one` (see `cross_exact`).
-fn quat_rotate(q: vec4<f64>, v: vec3<f64>, one: f64) -> vec3<f64> {
-    let w = q.w;
-    let b = q.xyz;
-    let b2 = dot_exact(b, b, one);
-    let s1 = (w * w) * one - b2;
-    let s2 = dot_exact(v, b, one) * 2.0lf;
-    let s3 = w * 2.0lf;
-    return (v * s1) * one + (b * s2) * one + (cross_exact(b, v, one) * s3) * one;
 }
 
 // One sphere–triangle contact (tilth_geom::MeshContact), body frame.

@@ -30,13 +30,12 @@
 
 override WORKGROUP: u32 = 64u;
 
+// The record layouts and flag bits shared with the host (ST, KN, WX, WALL_F, G_SHIFTS, CU, CHU,
+// CHF, CX, FLAG_OVERLAP, FLAG_BODY_OVERFLOW) are put in front of this source by the host
+// (`world.rs` `layout_wgsl`), from its own constants.
+
 const SCAN_WG: u32 = 256u;
 const SCAN_BLOCK: u32 = 1024u;
-const ST: u32 = 24u;
-const KN: u32 = 8u;
-const WX: u32 = 16u;
-const WALL_F: u32 = 16u;
-const G_SHIFTS: u32 = 8u;
 const FLAG_BAD: u32 = 4u;
 const FLAG_FAR: u32 = 8u;
 const NONE: u32 = 4294967295u;

@@ -29,25 +29,21 @@
 // the results do not depend on it (no thread reads another's partial sums).
 override WORKGROUP: u32 = 64u;
 
-const ST: u32 = 24u;
-const KN: u32 = 8u;
+// The record layouts and flag bits shared with the host (ST, KN, WX, WALL_F, G_SHIFTS, CU, CHU,
+// CHF, CX, FLAG_OVERLAP, FLAG_BODY_OVERFLOW) are put in front of this source by the host
+// (`world.rs` `layout_wgsl`), from its own constants.
+
 const PX: u32 = 11u;
-const WX: u32 = 16u;
-const WALL_F: u32 = 16u;
 const G_GRAVITY: u32 = 0u;
 const G_DT: u32 = 3u;
 const G_HALF_DT: u32 = 4u;
 const G_HALF_SKIN2: u32 = 5u;
 const G_OVERLAP: u32 = 6u;
-const G_SHIFTS: u32 = 8u;
 const G_REACH: u32 = 89u;
 
 // flags[0] bits
 const FLAG_REBUILD: u32 = 1u;
-const FLAG_OVERLAP: u32 = 2u;
 // a particle within reach of more triangles of one part than bodies.wgsl holds
-const FLAG_BODY_OVERFLOW: u32 = 16u;
-const CX: u32 = 40u;
 
 struct StepParams {
     n: u32,

@@ -41,11 +41,10 @@
 
 override WORKGROUP: u32 = 64u;
 
-const ST: u32 = 24u;
-const KN: u32 = 8u;
-const CU: u32 = 4u;
-const CHU: u32 = 12u;
-const CHF: u32 = 12u;
+// The record layouts and flag bits shared with the host (ST, KN, WX, WALL_F, G_SHIFTS, CU, CHU,
+// CHF, CX, FLAG_OVERLAP, FLAG_BODY_OVERFLOW) are put in front of this source by the host
+// (`world.rs` `layout_wgsl`), from its own constants.
+
 const HU_USED: u32 = 9u;
 const SCAN_WG: u32 = 256u;
 const STACK: u32 = 64u;
@@ -98,29 +97,7 @@ fn tf3(k: u32) -> vec3<f64> {
     return v3(tree_f[k], tree_f[k + 1u], tree_f[k + 2u]);
 }
 
-// a·b with each product multiplied by `one` (bodies.wgsl `dot_exact`).
-fn dot_exact(a: vec3<f64>, b: vec3<f64>, one: f64) -> f64 {
-    return (a.x * b.x) * one + (a.y * b.y) * one + (a.z * b.z) * one;
-}
-
-fn cross_exact(a: vec3<f64>, b: vec3<f64>, one: f64) -> vec3<f64> {
-    return vec3<f64>(
-        (a.y * b.z) * one - (b.y * a.z) * one,
-        (a.z * b.x) * one - (b.z * a.x) * one,
-        (a.x * b.y) * one - (b.x * a.y) * one,
-    );
-}
-
-// glam's DQuat * DVec3 (bodies.wgsl `quat_rotate`).
-fn quat_rotate(q: vec4<f64>, v: vec3<f64>, one: f64) -> vec3<f64> {
-    let w = q.w;
-    let b = q.xyz;
-    let b2 = dot_exact(b, b, one);
-    let s1 = (w * w) * one - b2;
-    let s2 = dot_exact(v, b, one) * 2.0lf;
-    let s3 = w * 2.0lf;
-    return (v * s1) * one + (b * s2) * one + (cross_exact(b, v, one) * s3) * one;
-}
+// dot_exact, cross_exact, quat_rotate: pose.wgsl.
 
 // Whether x lies outside the box [lo − r, hi + r] along an axis (`cmplt(..).any() ||
 // cmpgt(..).any()`).

@@ -26,7 +26,10 @@ use super::{buf, compute_kernels, per_thread, GpuWorld};
 use crate::contact::{entry, map_read, read_back};
 use crate::error::GpuError;
 
-const TOOL_LISTS_WGSL: &str = include_str!("../shaders/tool_lists.wgsl");
+const TOOL_LISTS_WGSL: &str = concat!(
+    include_str!("../shaders/pose.wgsl"),
+    include_str!("../shaders/tool_lists.wgsl")
+);
 const KERNELS: [&str; 7] = [
     "tl_count",
     "tl_totals",

@@ -397,7 +397,7 @@ impl World {
     /// CPU's `BodyContacts::update` at the present time and positions).
     fn device_body_lists(&mut self) {
         if self.body_contacts.skin == 0.0 {
-            self.body_contacts.skin = self.config.body_skin.unwrap_or(2.5 * self.skin);
+            self.body_contacts.skin = self.body_skin();
         }
         let mut bc = std::mem::take(&mut self.body_contacts);
         self.device_body_update(&mut bc, self.time);
@@ -410,7 +410,7 @@ impl World {
     /// itself to check its build against the CPU's, candidate for candidate.
     pub fn device_body_candidates(&self, t: f64) -> Vec<crate::bodies::ListedCandidate> {
         let mut bc = self.body_contacts.clone();
-        bc.skin = self.config.body_skin.unwrap_or(2.5 * self.skin);
+        bc.skin = self.body_skin();
         bc.needs_build = true;
         self.device_body_update(&mut bc, t);
         bc.listed()
@@ -451,7 +451,7 @@ impl World {
     /// The skin of the particle–body candidate lists (m): `body_skin`, by default 2.5 × the
     /// particle skin, as the CPU's candidate build uses it.
     pub fn device_body_skin(&self) -> f64 {
-        self.config.body_skin.unwrap_or(2.5 * self.skin)
+        self.body_skin()
     }
 
     /// Allowed particle–body overlap as a fraction of the radius
