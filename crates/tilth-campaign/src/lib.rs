@@ -20,6 +20,8 @@
 //!   whether a run's response was read at rest;
 //! - [`tracking`]: whether the calibrated response follows the quantity it stands for
 //!   (`[tracking] reference`), over the screening design points;
+//! - [`archive`]: the campaign's record without what it can make again (checkpoints, the
+//!   shared bed, unfinished runs), to keep or move a long campaign part-way and resume it;
 //! - [`fake_sim`]: a test double of the simulator (Eq. (6) plus seeded noise).
 //!
 //! Choices where the spec is silent: replicated runs get distinct scenario seeds
@@ -32,6 +34,7 @@
 //! … `-012` the first replicate, `-013` … `-024` the second), so that the first block's names
 //! and scenarios do not depend on how many replicates the noise stage chooses.
 
+pub mod archive;
 pub mod campaign;
 pub mod check;
 pub mod config;

@@ -5,38 +5,10 @@
 //! and is made on the next call, and a factor that changes the bed turns sharing off (`auto`) or
 //! is refused (`on`).
 
-use std::path::Path;
 use tilth_campaign::{AdvanceOptions, Campaign, Outcome};
 
 mod common;
-use common::{factor_tables, invocations, local, tmp, PAPER_FACTORS};
-
-const FAKE: &str = env!("CARGO_BIN_EXE_tilth-fake-sim");
-
-fn campaign_toml(mode: &str, extra_factor: &str) -> String {
-    let mut s = format!(
-        "name = \"shared\"\nbase_scenario = \"base.toml\"\ntarget = 3.23205\ncandidates = 2\n\
-         [executor]\nkind = \"local\"\nparallel = 2\ncommand = [\"{FAKE}\", \"{{dir}}\"]\n\
-         [shared_bed]\nmode = \"{mode}\"\n\
-         command = [\"{FAKE}\", \"bed\", \"make\", \"{{scenario}}\", \"--out\", \"{{file}}\"]\n"
-    );
-    s += &factor_tables(&PAPER_FACTORS);
-    s += extra_factor;
-    s
-}
-
-fn setup(d: &Path, mode: &str, extra_factor: &str) -> std::result::Result<Campaign, String> {
-    let base =
-        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/base.toml"))
-            .unwrap();
-    std::fs::write(
-        d.join("base.toml"),
-        format!("{base}\n[bed]\nmaterial = \"soil\"\nheight = 0.2\n"),
-    )
-    .unwrap();
-    std::fs::write(d.join("campaign.toml"), campaign_toml(mode, extra_factor)).unwrap();
-    Campaign::create(&d.join("campaign.toml"), &d.join("c")).map_err(|e| e.to_string())
-}
+use common::{invocations, local, shared_bed_setup as setup, tmp};
 
 fn run_scenarios(c: &Campaign) -> Vec<(String, toml::Value)> {
     let mut out = Vec::new();

@@ -18,10 +18,12 @@
 //! build and upload; the tool candidates rebuilt when due (on the device, `world/tool_lists.rs`,
 //! or at an upload on the host), the tools' frames of the step uploaded] →
 //! `pair_forces` → `wall_forces` → `body_forces` → `gather_kick` (each particle sums its
-//! contacts in a fixed order, the rolling clamp, ½ kick) → `part_loads` (the tools' loads and
-//! work). The forces of one step and the next step's `kick_drift`
-//! go in one submission with one read of the flag word (an overlap beyond the limit stops the
-//! step before its second kick; the mirror then gives the diagnosis).
+//! contacts in a fixed order, the rolling clamp, ½ kick) → `load_block_sums`, `part_load_sums`,
+//! `load_totals` (the tools' loads and work: the CPU's blocked sum over blocks of
+//! [`tilth_dem::bodies::LOAD_CHUNK`] slots, the blocks in parallel). The forces of one step and
+//! the next step's `kick_drift` go in one submission with one read of the flag word (an
+//! overlap beyond the limit stops the step before its second kick; the mirror then gives the
+//! diagnosis).
 //!
 //! Determinism: there are no atomics on values, only a flag word (and, in the device build,
 //! integer counters whose placements are then sorted); each particle's sum runs in an order
@@ -37,7 +39,7 @@
 //!
 //! The study's two per-step quantities stay on the device between reads:
 //! - the tools' total load summed over the steps ([`GpuWorld::run_summing_loads`], the run
-//!   loop's mean load of a reading): `part_loads` adds it after the loads of each step, in the
+//!   loop's mean load of a reading): `load_totals` adds it after the loads of each step, in the
 //!   CPU's order ([`LoadSum::add_step`]); it is seeded at the start of a call and read back
 //!   (six f64) at its end;
 //! - per-triangle tool forces (`record_triangle_forces`, the ParaView frames): `body_forces`
@@ -100,13 +102,37 @@ const BODIES_WGSL: &str = concat!(
 );
 
 const KERNELS: [&str; 4] = ["kick_drift", "pair_forces", "wall_forces", "gather_kick"];
-/// The tool kernels, by index after [`KERNELS`] (4, 5) in [`GpuWorld::dispatch`].
-const BODY_KERNELS: [&str; 2] = ["body_forces", "part_loads"];
+/// The tool kernels, by index after [`KERNELS`] (4 …) in [`GpuWorld::dispatch`].
+const BODY_KERNELS: [&str; 4] = [
+    "body_forces",
+    "load_block_sums",
+    "part_load_sums",
+    "load_totals",
+];
 const K_BODY_FORCES: usize = 4;
-const K_PART_LOADS: usize = 5;
+const K_LOAD_BLOCKS: usize = 5;
+const K_PART_LOADS: usize = 6;
+const K_LOAD_TOTALS: usize = 7;
 /// One step's forces and second half kick (and with the next drift: [`GpuWorld::run`]).
-const FORCES: [usize; 5] = [1, 2, K_BODY_FORCES, 3, K_PART_LOADS];
-const FORCES_AHEAD: [usize; 6] = [1, 2, K_BODY_FORCES, 3, K_PART_LOADS, 0];
+const FORCES: [usize; 7] = [
+    1,
+    2,
+    K_BODY_FORCES,
+    3,
+    K_LOAD_BLOCKS,
+    K_PART_LOADS,
+    K_LOAD_TOTALS,
+];
+const FORCES_AHEAD: [usize; 8] = [
+    1,
+    2,
+    K_BODY_FORCES,
+    3,
+    K_LOAD_BLOCKS,
+    K_PART_LOADS,
+    K_LOAD_TOTALS,
+    0,
+];
 
 /// Threads per workgroup of the step kernels unless [`GpuWorld::with_workgroup`] says otherwise.
 pub const DEFAULT_WORKGROUP: u32 = 64;
@@ -415,7 +441,7 @@ impl GpuWorld {
     }
 
     /// As [`GpuWorld::run`], with the tools' total load of each step added to `loads` on the
-    /// device ([`LoadSum::add_step`]'s order, in `part_loads`): the sum is written to the device
+    /// device ([`LoadSum::add_step`]'s order, in `load_totals`): the sum is written to the device
     /// at the start and read back at the end of the call (six f64), not every step. On an
     /// error `loads` holds the sum over the steps made without one.
     pub fn run_summing_loads(
@@ -576,7 +602,12 @@ impl GpuWorld {
                     1 => self.counts.pairs,
                     2 => self.counts.walls,
                     K_BODY_FORCES => self.bodies.lists.ncand,
-                    K_PART_LOADS => self.bodies.lists.nparts.min(1),
+                    K_LOAD_BLOCKS => {
+                        self.counts.n.div_ceil(tilth_dem::bodies::LOAD_CHUNK)
+                            * self.bodies.lists.nparts
+                    }
+                    K_PART_LOADS => self.bodies.lists.nparts,
+                    K_LOAD_TOTALS => self.bodies.lists.nparts.min(1),
                     _ => self.counts.n,
                 };
                 if count == 0 {
@@ -586,7 +617,7 @@ impl GpuWorld {
                     let Some(b) = body_bind else { continue };
                     pass.set_bind_group(0, b, &[]);
                     pass.set_pipeline(&self.bodies.pipelines[k - K_BODY_FORCES]);
-                    if k == K_PART_LOADS {
+                    if k == K_LOAD_TOTALS {
                         pass.dispatch_workgroups(1, 1, 1);
                     } else {
                         let (gx, gy) = grid(count, self.workgroup);
@@ -672,11 +703,12 @@ impl GpuWorld {
         put_data(&mut b.cand_h, "tool histories f64", cast(&bl.cand_h))?;
         // every pair's outputs are written by `pair_forces` before `gather_kick` reads them
         put(&mut b.pairs_x, "pairs f64", up.counts.pairs * PX * 8, None)?;
-        // every candidate's outputs are written by `body_forces` before they are read
+        // every candidate's outputs are written by `body_forces` before they are read, the
+        // part-load block sums after them by `load_block_sums`
         put(
             &mut b.cand_x,
             "tool outputs",
-            bl.ncand * bodies::CX * 8,
+            bodies::outputs_len(bl.ncand, up.counts.n, bl.nparts) * 8,
             None,
         )?;
         q.write_buffer(&self.params, 0, bytemuck::cast_slice(&up.params));
@@ -686,7 +718,7 @@ impl GpuWorld {
             0,
             bytemuck::cast_slice(&bk.lists.loads_of(&self.host)),
         );
-        let bparams: [u32; 8] = [
+        let bparams: [u32; 12] = [
             bk.lists.ncand as u32,
             up.counts_nm,
             bk.lists.near_base,
@@ -695,6 +727,10 @@ impl GpuWorld {
             bk.lists.part_base,
             bk.lists.nparts as u32,
             bk.lists.ntri,
+            up.counts.n as u32,
+            0,
+            0,
+            0,
         ];
         q.write_buffer(&bk.params, 0, bytemuck::cast_slice(&bparams));
         if grown {
@@ -995,7 +1031,7 @@ impl BodyKernels {
         );
         let params = dev.create_buffer(&wgpu::BufferDescriptor {
             label: Some("tool params"),
-            size: 32,
+            size: 48,
             usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
@@ -1241,6 +1277,8 @@ fn layout_wgsl() -> String {
         ("CHU", bodies::CHU),
         ("CHF", bodies::CHF),
         ("CX", bodies::CX),
+        ("LP", bodies::LP),
+        ("LOAD_CHUNK", tilth_dem::bodies::LOAD_CHUNK),
         ("FLAG_OVERLAP", FLAG_OVERLAP as usize),
         ("FLAG_BODY_OVERFLOW", FLAG_BODY_OVERFLOW as usize),
     ]

@@ -486,3 +486,212 @@ fn tool_candidates_built_on_the_device_are_the_hosts() {
         "checked device build"
     );
 }
+
+/// A wider bed for the parallel sums: 20 × 8 × 5 soil spheres (R = 2 mm, −10 %, Hertz with
+/// friction and CDT rolling) on a jittered lattice, slots running along x first, with random
+/// velocities, on a floor; two bodies of vertical plates (4.16 mm thick, across the whole bed)
+/// that travel along x: the first of two plates (at lattice columns 4 and 13), the second of
+/// one (at column 9), the spheres of a plate's column taken out, and those that would overlap
+/// a plate by more than 8 % of their radius. A plate can touch a sphere of each of the 40 rows
+/// on either side, so that the touching candidates spread over the blocks of `LOAD_CHUNK`
+/// slots (the spatial sort keeps the rows apart), and (bodies × particles) exceeds one scan
+/// block of the candidate build (1024 entries). Small enough that the particle state stays the
+/// CPU engine's bit for bit (checked; in larger beds the CPU's blocked pair pass adds some
+/// particles' pair forces in another order than the device, ≈ 1e-16, and the candidates'
+/// loads then differ by as much).
+fn wide_bed() -> (World, f64) {
+    let table = MaterialTable::new(
+        &[SOIL, STEEL],
+        &[
+            ((0, 0), interaction(NormalModel::Hertz, None)),
+            ((0, 1), interaction(NormalModel::Hertz, None)),
+            ((1, 1), interaction(NormalModel::Hertz, None)),
+        ],
+    )
+    .unwrap();
+    let r = 0.002;
+    let a = 1.97 * r;
+    let n = [20usize, 8, 5];
+    let (lx, ly, lz) = (n[0] as f64 * a, n[1] as f64 * a, n[2] as f64 * a);
+    let d = Domain::new(
+        DVec3::new(-0.01, 0.0, 0.0),
+        DVec3::new(lx + 0.01, ly, 0.04),
+        [false; 3],
+    )
+    .unwrap();
+    let mut c = WorldConfig::new(d);
+    c.skin = Some(60e-6);
+    c.sort_every = 4;
+    let mut w = World::new(c, table).unwrap();
+    for wall in Wall::bin(DVec3::ZERO, DVec3::new(lx, ly, 0.04), 1, false).unwrap() {
+        if wall.name == "floor" {
+            w.add_wall(wall).unwrap();
+        }
+    }
+    let plate = |name: &str, column: usize| {
+        let x = (column as f64 + 0.5) * a;
+        let mesh = shapes::cuboid(
+            name,
+            DVec3::new(x, 0.5 * ly, 0.0),
+            DVec3::new(1.04 * r, 0.5 * ly, 0.5 * lz),
+            0.004,
+        )
+        .unwrap();
+        BodyPart::new(name, mesh, 1)
+    };
+    let along_x = |v: f64| {
+        MotionSchedule::new(vec![MotionSegment::translation(
+            0.0,
+            1.0,
+            DVec3::new(v, 0.0, 0.0),
+        )])
+        .unwrap()
+    };
+    let plates = [4, 13, 9];
+    let bodies = [
+        Body::new(
+            "pair",
+            vec![plate("plate_a", plates[0]), plate("plate_b", plates[1])],
+            along_x(0.4),
+            DVec3::ZERO,
+        ),
+        Body::new(
+            "single",
+            vec![plate("plate_c", plates[2])],
+            along_x(-0.3),
+            DVec3::ZERO,
+        ),
+    ];
+    let near_plate = |x: DVec3, radius: f64| {
+        bodies
+            .iter()
+            .flat_map(|b| b.parts.iter())
+            .any(|p| p.mesh.nearest(x, 0.92 * radius).is_some())
+    };
+    let mut rng = ChaCha8Rng::seed_from_u64(64);
+    for z in 0..n[2] {
+        for y in 0..n[1] {
+            for x in 0..n[0] {
+                let p = DVec3::new(
+                    (x as f64 + 0.5) * a,
+                    (y as f64 + 0.5) * a,
+                    (z as f64 + 0.5) * a,
+                ) + 0.02 * r * DVec3::new(rng.gen(), rng.gen(), rng.gen());
+                let radius = r * rng.gen_range(0.9..1.0);
+                if plates.contains(&x) || near_plate(p, radius) {
+                    continue;
+                }
+                w.add_particle(p, radius, 0).unwrap();
+            }
+        }
+    }
+    let p = w.particles_mut();
+    for i in 0..p.len() {
+        let u = |rng: &mut ChaCha8Rng| DVec3::new(rng.gen(), rng.gen(), rng.gen()) - 0.5;
+        p.vel[i] = 0.3 * u(&mut rng);
+        p.omega[i] = 60.0 * u(&mut rng);
+    }
+    for b in bodies {
+        w.add_body(b).unwrap();
+    }
+    let dt = w.time_step(0.05).unwrap().dt;
+    (w, dt)
+}
+
+/// The bits of every part's load and work.
+fn load_bits(w: &World) -> Vec<u64> {
+    w.bodies()
+        .iter()
+        .flat_map(|b| b.parts.iter())
+        .flat_map(|p| {
+            [
+                p.force.to_array(),
+                p.torque.to_array(),
+                [p.power, p.work, 0.0],
+            ]
+        })
+        .flatten()
+        .map(f64::to_bits)
+        .collect()
+}
+
+/// The parallel part-load sums and the multi-workgroup candidate-build scans at a size where
+/// they have many blocks: the part loads (force, torque, power, work) of two bodies of three
+/// plates are the CPU engine's bit for bit after 1, 21, 41 and 61 steps (with the particle
+/// state and the tools' load summed over the steps), with the touching candidates spread over
+/// many blocks of `LOAD_CHUNK` slots; every device candidate build, over (bodies × particles)
+/// entries beyond one scan block, is checked against the host's and the CPU engine's build of
+/// the same state.
+#[test]
+fn part_loads_over_many_slot_blocks_and_multi_block_candidate_scans_are_the_cpus() {
+    let Some(ctx) = context_or_skip(
+        "part_loads_over_many_slot_blocks_and_multi_block_candidate_scans_are_the_cpus",
+    ) else {
+        return;
+    };
+    let (mut cpu, dt) = wide_bed();
+    let n = cpu.particles().len();
+    assert!(
+        2 * n > 1024,
+        "{n} particles: one scan block holds the build"
+    );
+    let mut gpu = GpuWorld::new(ctx, wide_bed().0).unwrap();
+    gpu.set_verify_candidates(true);
+    cpu.run(dt, 1).unwrap();
+    gpu.run(dt, 1).unwrap();
+    assert_eq!(
+        load_bits(gpu.world().unwrap()),
+        load_bits(&cpu),
+        "loads after 1 step"
+    );
+    let mut blocks_max = 0;
+    let mut touching_max = 0;
+    let mut sum_cpu = tilth_dem::engine::LoadSum::default();
+    let mut sum_gpu = sum_cpu;
+    for _ in 0..3 {
+        Engine::run_summing_loads(&mut cpu, dt, 20, &mut sum_cpu).unwrap();
+        gpu.run_summing_loads(dt, 20, &mut sum_gpu).unwrap();
+        assert_eq!(sum_gpu.steps, sum_cpu.steps);
+        assert_eq!(
+            sum_gpu.force.to_array().map(f64::to_bits),
+            sum_cpu.force.to_array().map(f64::to_bits),
+            "the tools' summed load"
+        );
+        let touching: Vec<_> = cpu.body_contacts().collect();
+        let mut blocks: Vec<usize> = touching
+            .iter()
+            .map(|c| c.slot / tilth_dem::bodies::LOAD_CHUNK)
+            .collect();
+        blocks.sort_unstable();
+        blocks.dedup();
+        blocks_max = blocks_max.max(blocks.len());
+        touching_max = touching_max.max(touching.len());
+        let g = gpu.world().unwrap();
+        assert_eq!(
+            load_bits(g),
+            load_bits(&cpu),
+            "loads at step {}",
+            cpu.steps()
+        );
+        assert_eq!(bits(g), bits(&cpu), "state at step {}", cpu.steps());
+    }
+    let cb = gpu.candidate_builds();
+    eprintln!(
+        "{n} particles; up to {touching_max} touching the plates in up to {blocks_max} blocks of {} slots; \
+         candidate builds {cb:?}",
+        tilth_dem::bodies::LOAD_CHUNK
+    );
+    assert!(
+        touching_max > tilth_dem::bodies::LOAD_CHUNK,
+        "{touching_max} touching"
+    );
+    assert!(
+        blocks_max >= 6,
+        "touching candidates in {blocks_max} blocks"
+    );
+    assert!(cb.device >= 2, "{cb:?}");
+    assert_eq!(cb.verified, cb.device, "every device build checked");
+    for p in cpu.bodies().iter().flat_map(|b| b.parts.iter()) {
+        assert!(p.force.length() > 0.0 && p.work != 0.0, "{}", p.name);
+    }
+}

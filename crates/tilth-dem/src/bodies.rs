@@ -26,7 +26,10 @@
 //! reference point (the current position of the tool-frame origin, e.g. the rotor centre)
 //! (N m), and the power F·v at the contact points (W), integrated in time (J). Rolling
 //! resistance torque is excluded from the loads unless `include_rolling_in_loads` is set
-//! (EDEM does the same).
+//! (EDEM does the same). The loads are summed over the candidates in a fixed blocked order
+//! ([`LOAD_CHUNK`] slots a block) that the GPU backend sums in parallel bit for bit; the tools
+//! are kinematic, so the loads are sensors: their summation order changes them by round-off
+//! and nothing else.
 
 use glam::DVec3;
 use rayon::prelude::*;
@@ -38,6 +41,13 @@ use crate::forces::{Accumulators, Kernel, Violation};
 /// Most smooth-surface patches one particle can touch on one part at a time (a concave corner
 /// of three faces needs 3).
 pub const MAX_PATCHES: usize = 4;
+
+/// Particle slots per block of the part-load sums (`body_forces`): each part's load is summed
+/// per block of `LOAD_CHUNK` consecutive slots (its candidates in list order, from zero), then
+/// over the blocks in order (from zero). A fixed constant, independent of the thread count,
+/// shared with the GPU backend (which sums the blocks in parallel) so that its loads are these
+/// bit for bit.
+pub const LOAD_CHUNK: usize = 64;
 
 /// One mesh of a body, with its material and the loads it felt at the last force evaluation.
 #[derive(Clone, Debug)]
@@ -292,6 +302,27 @@ pub(crate) struct BodyContacts {
     /// (reused: no allocation in the step loop).
     frames: Vec<BodyFrame>,
     scratch: Vec<MeshContact>,
+    /// Per part of one body: the load summed over the present block of slots ([`LOAD_CHUNK`];
+    /// reused: no allocation in the step loop).
+    block_loads: Vec<PartLoad>,
+}
+
+/// A part's load summed over some candidates: force (N), torque (N m), power (W).
+#[derive(Clone, Copy, Debug, Default)]
+struct PartLoad {
+    force: DVec3,
+    torque: DVec3,
+    power: f64,
+}
+
+/// Adds the block sums `block` to `body`'s part loads and clears them.
+fn add_block_loads(body: &mut Body, block: &mut [PartLoad]) {
+    for (p, s) in body.parts.iter_mut().zip(block.iter_mut()) {
+        p.force += s.force;
+        p.torque += s.torque;
+        p.power += s.power;
+        *s = PartLoad::default();
+    }
 }
 
 fn key(id: u32, body: u16, part: u16) -> u64 {
@@ -633,7 +664,11 @@ pub fn part_world_box(pose: &Pose, mesh: &Mesh) -> (DVec3, DVec3) {
 
 /// Body forces at time `t`: adds to the particle accumulators, fills the part loads.
 /// Candidates are evaluated in parallel into per-candidate buffers and summed in candidate
-/// order, so the result is the same for any thread count.
+/// order, so the result is the same for any thread count. Each part's load is a blocked sum
+/// ([`LOAD_CHUNK`]): per block of slots, its touching candidates in list order from zero, then
+/// the blocks in slot order from zero — the order the GPU backend sums in parallel. It differs
+/// from one serial sum over the candidates by round-off only, and nothing feeds back: the
+/// tools are kinematic, their loads are sensors.
 pub(crate) fn body_forces(
     k: &Kernel,
     bodies: &mut [Body],
@@ -647,6 +682,7 @@ pub(crate) fn body_forces(
         sets,
         frames,
         scratch,
+        block_loads,
         ..
     } = bc;
     frames.clear();
@@ -717,6 +753,15 @@ pub(crate) fn body_forces(
         rolling,
         elastic,
     } = acc;
+    // The part loads by blocks of LOAD_CHUNK slots: a body's candidates are in slot order, so
+    // each (body, block) is one run of the list; a run's sums are added to its body's parts
+    // when it ends. A block without touching candidates would add +0.0 to every part, which
+    // leaves the sum's bits as they are (a sum from +0.0 is never −0.0): skipping it is the
+    // GPU's sum over every block.
+    let most_parts = bodies.iter().map(|b| b.parts.len()).max().unwrap_or(0);
+    block_loads.clear();
+    block_loads.resize(most_parts, PartLoad::default());
+    let mut block: Option<(usize, usize)> = None;
     for (c, o) in sets.iter().flat_map(|s| s.cand.iter().zip(&s.out)) {
         if !o.touching {
             continue;
@@ -726,10 +771,18 @@ pub(crate) fn body_forces(
         torque[i] += o.torque;
         rolling[i] += o.rolling;
         elastic[i] += o.elastic;
+        let here = (c.body as usize, i / LOAD_CHUNK);
+        if block != Some(here) {
+            if let Some((b, _)) = block {
+                add_block_loads(&mut bodies[b], block_loads);
+            }
+            block = Some(here);
+        }
+        let s = &mut block_loads[c.part as usize];
+        s.force += o.load_force;
+        s.torque += o.load_torque;
+        s.power += o.power;
         let p = &mut bodies[c.body as usize].parts[c.part as usize];
-        p.force += o.load_force;
-        p.torque += o.load_torque;
-        p.power += o.power;
         if !p.triangle_force.is_empty() {
             for &(t, f) in &o.per_contact[..o.contacts as usize] {
                 p.triangle_force[t as usize] += f;
@@ -738,6 +791,9 @@ pub(crate) fn body_forces(
         if o.violation > 0.0 {
             v.record_body(o.violation, i, c.body as usize, c.part as usize);
         }
+    }
+    if let Some((b, _)) = block {
+        add_block_loads(&mut bodies[b], block_loads);
     }
     v
 }

@@ -665,8 +665,6 @@ pub struct SleepSpec {
     /// paper's 4 mm soil, 0.3 % of a JKR bond's pull-off force) wakes its anchor.
     #[serde(default = "tilth_dem::default_force_change")]
     pub force_change: f64,
-    /// Sleep only once every tool has stopped (the end of the last `tools.motion`): until then
-    /// the run is the exact engine's, bit for bit. Default false (sleep from t = 0).
     /// Net force, in units of the particle's weight, below which a slow particle counts as
     /// quiet, in (0, 1]. Default 0.05: a particle is not frozen in mid-oscillation.
     #[serde(
@@ -674,6 +672,8 @@ pub struct SleepSpec {
         skip_serializing_if = "is_default_balance"
     )]
     pub balance: f64,
+    /// Sleep only once every tool has stopped (the end of the last `tools.motion`): until then
+    /// the run is the exact engine's, bit for bit. Default false (sleep from t = 0).
     #[serde(default, skip_serializing_if = "is_false")]
     pub after_motion: bool,
 }

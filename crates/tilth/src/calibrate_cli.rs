@@ -1,7 +1,8 @@
 //! `tilth calibrate` — the paper's whole calibration study as one resumable campaign (SPEC §7):
 //! `run` executes (locally, or submits Slurm job arrays), `plan` prints the stages and their
 //! cost, `status` shows every run, `run-one` runs (or retries) one run (also the Slurm array
-//! task), `gather` moves a Slurm campaign to its next stage, `report` rewrites the report.
+//! task), `gather` moves a Slurm campaign to its next stage, `report` rewrites the report,
+//! `archive` copies the record without what the campaign can make again (to resume from).
 //! `tilth calibrate CAMPAIGN.toml` without a sub-command is `tilth calibrate run CAMPAIGN.toml`
 //! (SPEC §1 item 3). `run` and `gather` hold the campaign directory's lock (`campaign.lock`);
 //! `run-one` holds only its run's lock (`run.lock`), so that Slurm array tasks run at once.
@@ -53,6 +54,20 @@ enum CalibrateCommand {
     Gather(GatherArgs),
     /// Rewrite report.md / report.html from result.json.
     Report(DirArgs),
+    /// Copy the campaign's record without what it can make again: no checkpoints, pictures,
+    /// locks or shared bed, and only the runs that are done. Put back at the campaign's own
+    /// path, the copy resumes where the campaign stopped (the bed is made again, done runs are
+    /// not run again): for keeping, moving or committing a long campaign part-way.
+    Archive(ArchiveArgs),
+}
+
+#[derive(clap::Args)]
+struct ArchiveArgs {
+    /// Campaign directory.
+    dir: PathBuf,
+    /// Where the copy goes: a directory that does not exist yet (or an empty one).
+    #[arg(long)]
+    out: PathBuf,
 }
 
 #[derive(clap::Args)]
@@ -432,6 +447,24 @@ pub fn run(args: CalibrateArgs) -> anyhow::Result<()> {
             }
             .map_err(map)?;
             report_outcome(&c, o, json)
+        }
+        CalibrateCommand::Archive(a) => {
+            let c = Campaign::open(&a.dir).map_err(map)?;
+            let s = tilth_campaign::archive::archive(&c, &a.out).map_err(map)?;
+            println!(
+                "archived {} done runs ({} files, {:.1} MB) into {}",
+                s.runs_kept,
+                s.files,
+                s.bytes as f64 / 1e6,
+                a.out.display()
+            );
+            if !s.runs_left_out.is_empty() {
+                println!(
+                    "left out (not done: they run again): {}",
+                    s.runs_left_out.join(", ")
+                );
+            }
+            Ok(())
         }
         CalibrateCommand::Report(a) => {
             let c = Campaign::open(&a.dir).map_err(map)?;

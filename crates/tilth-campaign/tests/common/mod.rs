@@ -53,3 +53,33 @@ pub fn invocations(c: &tilth_campaign::Campaign) -> Vec<String> {
         .map(String::from)
         .collect()
 }
+
+/// A campaign on the test double `tilth-fake-sim` with a shared soil bed (`[shared_bed] mode`,
+/// the double standing in for `tilth bed make`) in `d/c`, from a campaign file and a base
+/// scenario with a `[bed]` written into `d`; `extra_factor` is appended to the campaign file.
+pub fn shared_bed_setup(
+    d: &std::path::Path,
+    mode: &str,
+    extra_factor: &str,
+) -> Result<tilth_campaign::Campaign, String> {
+    const FAKE: &str = env!("CARGO_BIN_EXE_tilth-fake-sim");
+    let base =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/base.toml"))
+            .unwrap();
+    std::fs::write(
+        d.join("base.toml"),
+        format!("{base}\n[bed]\nmaterial = \"soil\"\nheight = 0.2\n"),
+    )
+    .unwrap();
+    let mut s = format!(
+        "name = \"shared\"\nbase_scenario = \"base.toml\"\ntarget = 3.23205\ncandidates = 2\n\
+         [executor]\nkind = \"local\"\nparallel = 2\ncommand = [\"{FAKE}\", \"{{dir}}\"]\n\
+         [shared_bed]\nmode = \"{mode}\"\n\
+         command = [\"{FAKE}\", \"bed\", \"make\", \"{{scenario}}\", \"--out\", \"{{file}}\"]\n"
+    );
+    s += &factor_tables(&PAPER_FACTORS);
+    s += extra_factor;
+    std::fs::write(d.join("campaign.toml"), s).unwrap();
+    tilth_campaign::Campaign::create(&d.join("campaign.toml"), &d.join("c"))
+        .map_err(|e| e.to_string())
+}

@@ -12,9 +12,11 @@
 // Per step: body_forces (a thread per candidate: its contacts, reduced to one per touched smooth
 // patch, each through the particle–geometry law with the tool's surface velocity; the history
 // carried per patch) → [gather_kick in step.wgsl adds each particle's candidates, in list order,
-// after its walls] → part_loads (one thread: the loads of every part, summed over the candidates
-// in list order as the CPU sums them, the work ∫ power dt, and the running sum of the tools'
-// total force over the steps, the study's mean load between readings). No float atomics.
+// after its walls] → load_block_sums (a thread per (block of LOAD_CHUNK slots, part): the part's
+// touching candidates of the block summed in list order) → part_load_sums (a thread per part: the
+// block sums in block order, the CPU's blocked sum of bodies.rs `body_forces` bit for bit; the
+// work ∫ power dt) → load_totals (one thread: the running sum of the tools' total force over
+// the steps, the study's mean load between readings). No float atomics.
 //
 // Per-triangle tool forces (`record_triangle_forces`): body_forces keeps, for a part of a body
 // that records them, the first MAX_PATCHES contacts of each candidate as (part-local triangle,
@@ -37,15 +39,18 @@
 //   cand_x[ncand × CX]:   F 0, τ 3, τ_roll 6, elastic 9, load F 10, load τ 13, power 16,
 //                       normal force 17, overlap 18, touching 19, deepest triangle 20 (part-local),
 //                       per-contact count 21 (recorded parts only, else 0), per contact k < 4
-//                       at 24 + 4k: part-local triangle, force on the tool (3)
+//                       at 24 + 4k: part-local triangle, force on the tool (3); after the
+//                       candidates, at ncand × CX, the part-load block sums (LP each, block k
+//                       of part q at k nparts + q: force 0, torque 3, power 6)
 //   loads[nparts × LD]:  F 0, τ 3, power 6, work 7; then at max(nparts, 1) × LD the tools'
 //                       total force summed over the steps (3) and that sum before the last step (3)
 
 override WORKGROUP: u32 = 64u;
 
 // The record layouts and flag bits shared with the host (ST, KN, WX, WALL_F, G_SHIFTS, CU, CHU,
-// CHF, CX, FLAG_OVERLAP, FLAG_BODY_OVERFLOW) are put in front of this source by the host
-// (`world.rs` `layout_wgsl`), from its own constants.
+// CHF, CX, LP, LOAD_CHUNK, FLAG_OVERLAP, FLAG_BODY_OVERFLOW) are put in front of this source by
+// the host (`world.rs` `layout_wgsl`), from its own constants (LOAD_CHUNK is
+// tilth_dem::bodies::LOAD_CHUNK, the CPU's).
 
 const TF: u32 = 12u;
 const TU: u32 = 8u;
@@ -75,6 +80,11 @@ struct BodyParams {
     part_base: u32,
     nparts: u32,
     ntri: u32,
+    // particle slots (for the blocks of the part-load sums)
+    n: u32,
+    pad0: u32,
+    pad1: u32,
+    pad2: u32,
 }
 
 @group(0) @binding(0) var<storage, read> pair_f: array<f64>;
@@ -610,41 +620,116 @@ fn body_forces(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workg
     cand_x[o + 21u] = f64(contacts);
 }
 
-// The parts' loads (bodies.rs `body_forces`, its serial sum over the candidates in list order)
-// and the work (`integrate_work`: work += power dt), by one thread, so that every sum runs in
-// the CPU's order; then the tools' total force of the step added to the running sum
-// (tilth_dem::engine `LoadSum::add_step`: each body's parts summed from zero, the bodies summed
-// from zero in order, the total added to the sum; the sum before it is kept, for a step the host
-// then diagnoses). Skipped when the step saw an overlap beyond the limit (no step was made).
-@compute @workgroup_size(1)
-fn part_loads() {
-    if (atomicLoad(&flags[0]) & (FLAG_OVERLAP | FLAG_BODY_OVERFLOW)) != 0u {
+fn part_body(q: u32) -> u32 {
+    return mesh_u[bp.part_base + q * PU];
+}
+
+// Blocks of LOAD_CHUNK particle slots of the part-load sums.
+fn load_blocks() -> u32 {
+    return (bp.n + LOAD_CHUNK - 1u) / LOAD_CHUNK;
+}
+
+// Whether candidate c is listed before (body b, slot): the rows are in body, slot, part order.
+fn cand_before(c: u32, b: u32, slot: u32) -> bool {
+    let cb = part_body(cand_u[c * CU + 1u]);
+    return cb < b || (cb == b && cand_u[c * CU] < slot);
+}
+
+fn skip_loads() -> bool {
+    return (atomicLoad(&flags[0]) & (FLAG_OVERLAP | FLAG_BODY_OVERFLOW)) != 0u;
+}
+
+// The parts' loads, step 1 of 3 (bodies.rs `body_forces`, its blocked sum): thread t = k nparts
+// + q sums the loads of part q's touching candidates with slots in block k
+// ([k LOAD_CHUNK, (k + 1) LOAD_CHUNK)), in list order from zero, into the block sums after the
+// candidates' outputs (cand_x at ncand × CX, LP each). The block's candidates are found by a
+// binary search of the rows. Skipped when the step saw an overlap beyond the limit (no step was
+// made).
+@compute @workgroup_size(WORKGROUP)
+fn load_block_sums(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>) {
+    let t = thread_index(gid, nwg);
+    if t >= load_blocks() * bp.nparts || skip_loads() {
+        return;
+    }
+    let k = t / bp.nparts;
+    let q = t % bp.nparts;
+    let b = part_body(q);
+    let lo = k * LOAD_CHUNK;
+    let hi = lo + LOAD_CHUNK;
+    var first = 0u;
+    var end = bp.ncand;
+    while first < end {
+        let m = first + (end - first) / 2u;
+        if cand_before(m, b, lo) {
+            first = m + 1u;
+        } else {
+            end = m;
+        }
+    }
+    let z = vec3<f64>(0.0lf, 0.0lf, 0.0lf);
+    var force = z;
+    var torque = z;
+    var power = 0.0lf;
+    for (var c = first; c < bp.ncand; c = c + 1u) {
+        let gp = cand_u[c * CU + 1u];
+        if part_body(gp) != b || cand_u[c * CU] >= hi {
+            break;
+        }
+        let o = c * CX;
+        if gp != q || cand_x[o + 19u] == 0.0lf {
+            continue;
+        }
+        force = force + cx3(o + 10u);
+        torque = torque + cx3(o + 13u);
+        power = power + cand_x[o + 16u];
+    }
+    let w = bp.ncand * CX + t * LP;
+    set_cx3(w, force);
+    set_cx3(w + 3u, torque);
+    cand_x[w + 6u] = power;
+}
+
+// The parts' loads, step 2 of 3: thread q sums part q's block sums in block order from zero
+// (its load: force, torque, power) and integrates the work (`integrate_work`: work += power dt).
+@compute @workgroup_size(WORKGROUP)
+fn part_load_sums(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>) {
+    let q = thread_index(gid, nwg);
+    if q >= bp.nparts || skip_loads() {
         return;
     }
     let z = vec3<f64>(0.0lf, 0.0lf, 0.0lf);
-    for (var q = 0u; q < bp.nparts; q = q + 1u) {
-        set_ld3(q * LD, z);
-        set_ld3(q * LD + 3u, z);
-        loads[q * LD + 6u] = 0.0lf;
+    var force = z;
+    var torque = z;
+    var power = 0.0lf;
+    let blocks = load_blocks();
+    for (var k = 0u; k < blocks; k = k + 1u) {
+        let w = bp.ncand * CX + (k * bp.nparts + q) * LP;
+        force = force + cx3(w);
+        torque = torque + cx3(w + 3u);
+        power = power + cand_x[w + 6u];
     }
-    for (var c = 0u; c < bp.ncand; c = c + 1u) {
-        let o = c * CX;
-        if cand_x[o + 19u] == 0.0lf {
-            continue;
-        }
-        let l = cand_u[c * CU + 1u] * LD;
-        set_ld3(l, ld3(l) + cx3(o + 10u));
-        set_ld3(l + 3u, ld3(l + 3u) + cx3(o + 13u));
-        loads[l + 6u] = loads[l + 6u] + cand_x[o + 16u];
-    }
+    let l = q * LD;
+    set_ld3(l, force);
+    set_ld3(l + 3u, torque);
+    loads[l + 6u] = power;
     let dt = frames[1];
-    for (var q = 0u; q < bp.nparts; q = q + 1u) {
-        loads[q * LD + 7u] = loads[q * LD + 7u] + loads[q * LD + 6u] * dt;
+    loads[l + 7u] = loads[l + 7u] + loads[l + 6u] * dt;
+}
+
+// The parts' loads, step 3 of 3 (one thread): the tools' total force of the step added to the
+// running sum (tilth_dem::engine `LoadSum::add_step`: each body's parts summed from zero, the
+// bodies summed from zero in order, the total added to the sum; the sum before it is kept, for a
+// step the host then diagnoses).
+@compute @workgroup_size(1)
+fn load_totals() {
+    if skip_loads() {
+        return;
     }
+    let z = vec3<f64>(0.0lf, 0.0lf, 0.0lf);
     var total = z;
     var body_force = z;
     for (var q = 0u; q < bp.nparts; q = q + 1u) {
-        if q > 0u && mesh_u[bp.part_base + q * PU] != mesh_u[bp.part_base + (q - 1u) * PU] {
+        if q > 0u && part_body(q) != part_body(q - 1u) {
             total = total + body_force;
             body_force = z;
         }

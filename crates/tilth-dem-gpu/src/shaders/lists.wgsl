@@ -34,8 +34,7 @@ override WORKGROUP: u32 = 64u;
 // CHF, CX, FLAG_OVERLAP, FLAG_BODY_OVERFLOW) are put in front of this source by the host
 // (`world.rs` `layout_wgsl`), from its own constants.
 
-const SCAN_WG: u32 = 256u;
-const SCAN_BLOCK: u32 = 1024u;
+// SCAN_WG, SCAN_BLOCK, `sh` and the scan's steps: scan.wgsl, which the host puts after this file.
 const FLAG_BAD: u32 = 4u;
 const FLAG_FAR: u32 = 8u;
 const NONE: u32 = 4294967295u;
@@ -103,7 +102,6 @@ struct BuildParams {
 // (ncell + 1), then the members of each cell in increasing slot.
 @group(0) @binding(15) var<storage, read_write> cells: array<u32>;
 
-var<workgroup> sh: array<u32, 256>;
 var<workgroup> red: array<f64, 1536>;
 
 fn thread_index(gid: vec3<u32>, nwg: vec3<u32>) -> u32 {
@@ -286,87 +284,24 @@ fn bin_count(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgro
     atomicAdd(&work[bp.w_cell + cell], 1u);
 }
 
-// Exclusive scan within a workgroup of 256 (Hillis–Steele in shared memory).
-fn wg_scan(l: u32, v: u32) -> u32 {
-    sh[l] = v;
-    workgroupBarrier();
-    for (var off = 1u; off < SCAN_WG; off = off * 2u) {
-        var t = 0u;
-        if l >= off {
-            t = sh[l - off];
-        }
-        workgroupBarrier();
-        sh[l] = sh[l] + t;
-        workgroupBarrier();
-    }
-    return sh[l] - v;
-}
-
-// Scan, step 1 of 3: the exclusive scan of work[scan_base ..][..scan_len] within each block of
-// SCAN_BLOCK entries, each block's total to work[w_sums + block].
+// Scan, step 1 of 3 (scan.wgsl): the exclusive scan of work[scan_base ..][..scan_len] within
+// each block of SCAN_BLOCK entries, each block's total to work[w_sums + block].
 @compute @workgroup_size(256)
 fn scan_blocks(@builtin(local_invocation_id) lid: vec3<u32>, @builtin(workgroup_id) wid: vec3<u32>) {
-    let l = lid.x;
-    let first = wid.x * SCAN_BLOCK + l * 4u;
-    var v = array<u32, 4>(0u, 0u, 0u, 0u);
-    var s = 0u;
-    for (var e = 0u; e < 4u; e = e + 1u) {
-        if first + e < bp.scan_len {
-            v[e] = wld(bp.scan_base + first + e);
-        }
-        s = s + v[e];
-    }
-    let ex = wg_scan(l, s);
-    var run = ex;
-    for (var e = 0u; e < 4u; e = e + 1u) {
-        if first + e < bp.scan_len {
-            wst(bp.scan_base + first + e, run);
-        }
-        run = run + v[e];
-    }
-    if l == SCAN_WG - 1u {
-        wst(bp.w_sums + wid.x, ex + s);
-    }
+    scan_block(lid.x, wid.x, bp.scan_base, bp.scan_len, bp.w_sums);
 }
 
 // Scan, step 2 of 3 (one workgroup): the exclusive scan of the blocks' totals in place; the
 // grand total to work[scan_base + scan_len].
 @compute @workgroup_size(256)
 fn scan_sums(@builtin(local_invocation_id) lid: vec3<u32>) {
-    let l = lid.x;
-    let nb = (bp.scan_len + SCAN_BLOCK - 1u) / SCAN_BLOCK;
-    let per = (nb + SCAN_WG - 1u) / SCAN_WG;
-    let b0 = min(l * per, nb);
-    let b1 = min(b0 + per, nb);
-    var s = 0u;
-    for (var b = b0; b < b1; b = b + 1u) {
-        s = s + wld(bp.w_sums + b);
-    }
-    let ex = wg_scan(l, s);
-    var run = ex;
-    for (var b = b0; b < b1; b = b + 1u) {
-        let t = wld(bp.w_sums + b);
-        wst(bp.w_sums + b, run);
-        run = run + t;
-    }
-    if l == SCAN_WG - 1u {
-        wst(bp.scan_base + bp.scan_len, ex + s);
-    }
+    scan_block_sums(lid.x, bp.scan_base, bp.scan_len, bp.w_sums);
 }
 
 // Scan, step 3 of 3: each block's entries plus the total of the blocks before it.
 @compute @workgroup_size(256)
 fn scan_add(@builtin(local_invocation_id) lid: vec3<u32>, @builtin(workgroup_id) wid: vec3<u32>) {
-    let add = wld(bp.w_sums + wid.x);
-    if add == 0u {
-        return;
-    }
-    let first = wid.x * SCAN_BLOCK + lid.x * 4u;
-    for (var e = 0u; e < 4u; e = e + 1u) {
-        if first + e < bp.scan_len {
-            wst(bp.scan_base + first + e, wld(bp.scan_base + first + e) + add);
-        }
-    }
+    scan_block_add(lid.x, wid.x, bp.scan_base, bp.scan_len, bp.w_sums);
 }
 
 // Each particle into its cell's members (a place by an atomic cursor; `cell_sort` then orders them).

@@ -18,9 +18,10 @@
 //
 // Kernels (world/bodies.rs `GpuWorld::device_candidates` drives them):
 //   tl_count (thread per (b, i)): candidates C[b n + i] and near triangles T[b n + i] →
-//   tl_totals (thread per i): P[i] = Σ_b C[b n + i] → tl_scan_c, tl_scan_t, tl_scan_p (one
-//   workgroup each: exclusive scans, totals after the sections); the host reads the totals
-//   (candidates, near triangles) and grows the lists' buffers →
+//   tl_totals (thread per i): P[i] = Σ_b C[b n + i] → tl_scan_blocks, tl_scan_sums, tl_scan_add
+//   (the multi-workgroup exclusive scans of scan.wgsl, the three sections C, T, P at once as
+//   the workgroups' y: totals after the sections); the host reads the totals (candidates, near
+//   triangles) and grows the lists' buffers →
 //   tl_fill (thread per (b, i)): the rows (slot, global part, first near, end near), the near
 //   triangles (global indices) and the histories (from the old list's candidate of the same
 //   slot and part when it touched a patch, else zero) → tl_index (thread per i): each
@@ -37,7 +38,8 @@
 //   build_f: skin 0, one 1 | bodies at 4 (8 each: rotation x y z w, translation 4) | part world
 //            boxes at 4 + 8 nb (6 each: min, max)
 //   old_u:  the previous body_idx (n + 1 + old ncand) | its rows at old_rows (CU each)
-//   work:   C at 0 (nb n + 1), T at nb n + 1 (nb n + 1), P at 2 (nb n + 1) (n + 1)
+//   work:   C at 0 (nb n + 1), T at nb n + 1 (nb n + 1), P at 2 (nb n + 1) (n + 1); the scans'
+//           block totals at scan_sums (scan_blocks per section, C, T, P)
 
 override WORKGROUP: u32 = 64u;
 
@@ -46,7 +48,7 @@ override WORKGROUP: u32 = 64u;
 // (`world.rs` `layout_wgsl`), from its own constants.
 
 const HU_USED: u32 = 9u;
-const SCAN_WG: u32 = 256u;
+// SCAN_WG, SCAN_BLOCK, `sh` and the scan's steps: scan.wgsl, which the host puts after this file.
 const STACK: u32 = 64u;
 
 struct TreeParams {
@@ -59,9 +61,9 @@ struct TreeParams {
     itemf: u32,
     old_rows: u32,
     near_base: u32,
+    scan_sums: u32,
+    scan_blocks: u32,
     pad0: u32,
-    pad1: u32,
-    pad2: u32,
 }
 
 @group(0) @binding(0) var<storage, read> state: array<f64>;
@@ -78,8 +80,6 @@ struct TreeParams {
 @group(0) @binding(11) var<storage, read_write> body_idx: array<u32>;
 @group(0) @binding(12) var<storage, read_write> work: array<u32>;
 @group(0) @binding(13) var<uniform> tp: TreeParams;
-
-var<workgroup> sh: array<u32, 256>;
 
 fn thread_index(gid: vec3<u32>, nwg: vec3<u32>) -> u32 {
     return gid.y * (nwg.x * WORKGROUP) + gid.x;
@@ -224,52 +224,45 @@ fn tl_totals(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgro
     work[2u * (tp.nb * tp.n + 1u) + i] = s;
 }
 
-// The exclusive scan of work[base ..][..len] by one workgroup (each thread sums a contiguous
-// run, a Hillis–Steele scan of the runs' sums, then each run written); the total to
-// work[base + len].
-fn scan_section(base: u32, len: u32, l: u32) {
-    let per = (len + SCAN_WG - 1u) / SCAN_WG;
-    let first = min(l * per, len);
-    let last = min(first + per, len);
-    var s = 0u;
-    for (var e = first; e < last; e = e + 1u) {
-        s = s + work[base + e];
+fn wld(k: u32) -> u32 {
+    return work[k];
+}
+
+fn wst(k: u32, v: u32) {
+    work[k] = v;
+}
+
+// Section s of the scans (C 0, T 1, P 2): (first entry, entries, first block total).
+fn section(s: u32) -> vec3<u32> {
+    let m = tp.nb * tp.n;
+    let sums = tp.scan_sums + s * tp.scan_blocks;
+    if s == 0u {
+        return vec3<u32>(0u, m, sums);
     }
-    sh[l] = s;
-    workgroupBarrier();
-    for (var d = 1u; d < SCAN_WG; d = d * 2u) {
-        var v = 0u;
-        if l >= d {
-            v = sh[l - d];
-        }
-        workgroupBarrier();
-        sh[l] = sh[l] + v;
-        workgroupBarrier();
+    if s == 1u {
+        return vec3<u32>(m + 1u, m, sums);
     }
-    var run = sh[l] - s;
-    for (var e = first; e < last; e = e + 1u) {
-        let v = work[base + e];
-        work[base + e] = run;
-        run = run + v;
-    }
-    if l == SCAN_WG - 1u {
-        work[base + len] = sh[l];
-    }
+    return vec3<u32>(2u * (m + 1u), tp.n, sums);
+}
+
+// The scans of the three sections C, T, P (scan.wgsl, steps 1 to 3; the section is the
+// workgroup's y, its block the x): exclusive scans, each total after its section.
+@compute @workgroup_size(256)
+fn tl_scan_blocks(@builtin(local_invocation_id) lid: vec3<u32>, @builtin(workgroup_id) wid: vec3<u32>) {
+    let s = section(wid.y);
+    scan_block(lid.x, wid.x, s.x, s.y, s.z);
 }
 
 @compute @workgroup_size(256)
-fn tl_scan_c(@builtin(local_invocation_id) lid: vec3<u32>) {
-    scan_section(0u, tp.nb * tp.n, lid.x);
+fn tl_scan_sums(@builtin(local_invocation_id) lid: vec3<u32>, @builtin(workgroup_id) wid: vec3<u32>) {
+    let s = section(wid.y);
+    scan_block_sums(lid.x, s.x, s.y, s.z);
 }
 
 @compute @workgroup_size(256)
-fn tl_scan_t(@builtin(local_invocation_id) lid: vec3<u32>) {
-    scan_section(tp.nb * tp.n + 1u, tp.nb * tp.n, lid.x);
-}
-
-@compute @workgroup_size(256)
-fn tl_scan_p(@builtin(local_invocation_id) lid: vec3<u32>) {
-    scan_section(2u * (tp.nb * tp.n + 1u), tp.n, lid.x);
+fn tl_scan_add(@builtin(local_invocation_id) lid: vec3<u32>, @builtin(workgroup_id) wid: vec3<u32>) {
+    let s = section(wid.y);
+    scan_block_add(lid.x, wid.x, s.x, s.y, s.z);
 }
 
 // The rows, near triangles and carried histories of particle i with body b at the scanned

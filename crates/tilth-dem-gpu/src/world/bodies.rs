@@ -14,10 +14,15 @@
 //! step's force time and uploads them (`frames`, 24 f64 a body). The device evaluates every
 //! candidate's contacts (the CPU's closest points and reduction to one contact per touched
 //! patch, the particle–geometry law with the tool's surface velocity, the history carried per
-//! patch), each particle adds its candidates' sums in list order after its walls, and one
-//! thread sums the part loads over the candidates in list order (the CPU's serial order: the
-//! loads are the CPU's bit for bit; a tree reduction would be faster and differ by rounding)
-//! and integrates the work.
+//! patch), each particle adds its candidates' sums in list order after its walls, and the part
+//! loads are the CPU's blocked sum ([`tilth_dem::bodies::LOAD_CHUNK`]), bit for bit: a thread
+//! per (block of slots, part) sums the part's touching candidates of the block in list order
+//! (found by a binary search of the rows), then a thread per part sums its block sums in block
+//! order and integrates the work. The blocks are of particle slots, not of list positions: the
+//! CPU engine rebuilds its lists at other times, so its lists hold other untouched
+//! candidates, but the touching ones, and so every block's sum, are the same. The blocked
+//! order changed the loads by round-off only against the one serial sum of before; the tools are
+//! kinematic, nothing feeds back from their loads.
 //!
 //! Which candidates are listed, and when the lists are rebuilt, does not change any result: a
 //! list holds every triangle within reach at each step in between, and the contacts do not
@@ -51,9 +56,17 @@ pub(super) const CX: usize = 40;
 const CX_CONTACTS: usize = 24;
 /// f64 per part load.
 pub(super) const LD: usize = 8;
+/// f64 per block sum of a part load (force, torque, power, 0), after the candidates' outputs.
+pub(super) const LP: usize = 8;
 /// f64 of the tools' running load sum after the part loads (sum, sum before the last step).
 pub(super) const LOAD_SUM: usize = 8;
 const NO_NEIGHBOUR: u32 = u32::MAX;
+
+/// f64 of the candidates' outputs buffer: `ncand` candidates' (CX each), then the part-load
+/// block sums of `n` particle slots and `nparts` parts (LP each, `shaders/bodies.wgsl`).
+pub(super) fn outputs_len(ncand: usize, n: usize, nparts: usize) -> usize {
+    ncand * CX + n.div_ceil(tilth_dem::bodies::LOAD_CHUNK) * nparts * LP
+}
 
 /// One candidate's history in the serde form of `tilth_dem::bodies` `Candidate` (what
 /// [`SavedBodies`] holds, field for field).

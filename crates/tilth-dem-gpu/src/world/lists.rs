@@ -162,7 +162,10 @@ pub(super) struct ListBuild {
     pub on_device: bool,
 }
 
-const LISTS_WGSL: &str = include_str!("../shaders/lists.wgsl");
+const LISTS_WGSL: &str = concat!(
+    include_str!("../shaders/lists.wgsl"),
+    include_str!("../shaders/scan.wgsl")
+);
 
 impl ListBuild {
     /// Compiles the build's kernels with `workgroup` threads for the per-particle, per-cell

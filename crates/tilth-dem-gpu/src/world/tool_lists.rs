@@ -28,24 +28,29 @@ use crate::error::GpuError;
 
 const TOOL_LISTS_WGSL: &str = concat!(
     include_str!("../shaders/pose.wgsl"),
-    include_str!("../shaders/tool_lists.wgsl")
+    include_str!("../shaders/tool_lists.wgsl"),
+    include_str!("../shaders/scan.wgsl")
 );
 const KERNELS: [&str; 7] = [
     "tl_count",
     "tl_totals",
-    "tl_scan_c",
-    "tl_scan_t",
-    "tl_scan_p",
+    "tl_scan_blocks",
+    "tl_scan_sums",
+    "tl_scan_add",
     "tl_fill",
     "tl_index",
 ];
 const K_COUNT: usize = 0;
 const K_TOTALS: usize = 1;
-const K_SCAN_C: usize = 2;
-const K_SCAN_T: usize = 3;
-const K_SCAN_P: usize = 4;
+const K_SCAN_BLOCKS: usize = 2;
+const K_SCAN_SUMS: usize = 3;
+const K_SCAN_ADD: usize = 4;
 const K_FILL: usize = 5;
 const K_INDEX: usize = 6;
+/// Entries per workgroup (block) of the scans (`SCAN_BLOCK` of `shaders/scan.wgsl`).
+const SCAN_BLOCK: usize = 1024;
+/// The scanned sections of the build's counts: candidates C, near triangles T, per particle P.
+const SCAN_SECTIONS: u32 = 3;
 /// Storage buffers the build binds.
 pub(super) const TOOL_LIST_STORAGE_BUFFERS: u32 = 13;
 /// Items per leaf of the device's tree.
@@ -339,6 +344,18 @@ impl GpuWorld {
             .device_build_frame(&self.host, t, &mut cb.frame);
         let tr = &cb.tree;
         let old_rows = (n + 1 + old_ncand) as u32;
+        // the scans: C, T (nb n entries each) and P (n) in blocks of SCAN_BLOCK, each block's
+        // total after the three sections
+        let scan = nb * n + 1;
+        let scan_blocks = (nb * n).div_ceil(SCAN_BLOCK).max(1);
+        if scan_blocks > 65_535 {
+            return Err(GpuError::Input(format!(
+                "a tool candidate build over {} (particle, body) entries is beyond the device build's range [0, {}]",
+                nb * n,
+                65_535 * SCAN_BLOCK
+            )));
+        }
+        let scan_sums = 2 * scan + n + 1;
         let mut params = [
             n as u32,
             nb as u32,
@@ -349,8 +366,8 @@ impl GpuWorld {
             tr.itemf,
             old_rows,
             0,
-            0,
-            0,
+            scan_sums as u32,
+            scan_blocks as u32,
             0,
         ];
         grow(
@@ -376,12 +393,11 @@ impl GpuWorld {
             old_ncand * CHF * 8,
             RW,
         )?;
-        let scan = nb * n + 1;
         grow(
             &dev,
             &mut cb.work,
             "tool build counts",
-            (2 * scan + n + 1) * 4,
+            (scan_sums + SCAN_SECTIONS as usize * scan_blocks) * 4,
             RW,
         )?;
         let staging_usage = wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST;
@@ -453,10 +469,13 @@ impl GpuWorld {
                 n,
                 self.workgroup,
             );
-            for k in [K_SCAN_C, K_SCAN_T, K_SCAN_P] {
-                pass.set_pipeline(&self.cands.pipelines[k]);
-                pass.dispatch_workgroups(1, 1, 1);
-            }
+            let p = &self.cands.pipelines;
+            pass.set_pipeline(&p[K_SCAN_BLOCKS]);
+            pass.dispatch_workgroups(scan_blocks as u32, SCAN_SECTIONS, 1);
+            pass.set_pipeline(&p[K_SCAN_SUMS]);
+            pass.dispatch_workgroups(1, SCAN_SECTIONS, 1);
+            pass.set_pipeline(&p[K_SCAN_ADD]);
+            pass.dispatch_workgroups(scan_blocks as u32, SCAN_SECTIONS, 1);
         }
         let (work, staging) = (buf(&self.cands.work), buf(&self.cands.staging));
         enc.copy_buffer_to_buffer(work, (nb * n * 4) as u64, staging, 0, 4);
@@ -503,7 +522,7 @@ impl GpuWorld {
             &dev,
             &mut b.cand_x,
             "tool outputs",
-            ncand * super::bodies::CX * 8,
+            super::bodies::outputs_len(ncand, n, self.bodies.lists.nparts) * 8,
             RW,
         )?;
         params[8] = (ncand * CU) as u32;
