@@ -603,8 +603,7 @@ impl GpuWorld {
                     2 => self.counts.walls,
                     K_BODY_FORCES => self.bodies.lists.ncand,
                     K_LOAD_BLOCKS => {
-                        self.counts.n.div_ceil(tilth_dem::bodies::LOAD_CHUNK)
-                            * self.bodies.lists.nparts
+                        bodies::load_block_sums(self.counts.n, self.bodies.lists.nparts)
                     }
                     K_PART_LOADS => self.bodies.lists.nparts,
                     K_LOAD_TOTALS => self.bodies.lists.nparts.min(1),

@@ -48,7 +48,7 @@ override WORKGROUP: u32 = 64u;
 // (`world.rs` `layout_wgsl`), from its own constants.
 
 const HU_USED: u32 = 9u;
-// SCAN_WG, SCAN_BLOCK, `sh` and the scan's steps: scan.wgsl, which the host puts after this file.
+// SCAN_WG, SCAN_BLOCK (the host's lists.rs SCAN_BLOCK), `sh` and the scan's steps: scan.wgsl, which the host puts after this file.
 const STACK: u32 = 64u;
 
 struct TreeParams {

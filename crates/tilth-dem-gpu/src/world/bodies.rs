@@ -65,7 +65,13 @@ const NO_NEIGHBOUR: u32 = u32::MAX;
 /// f64 of the candidates' outputs buffer: `ncand` candidates' (CX each), then the part-load
 /// block sums of `n` particle slots and `nparts` parts (LP each, `shaders/bodies.wgsl`).
 pub(super) fn outputs_len(ncand: usize, n: usize, nparts: usize) -> usize {
-    ncand * CX + n.div_ceil(tilth_dem::bodies::LOAD_CHUNK) * nparts * LP
+    ncand * CX + load_block_sums(n, nparts) * LP
+}
+
+/// Part-load block sums of `n` particle slots and `nparts` parts (one thread of
+/// `load_block_sums` each).
+pub(super) fn load_block_sums(n: usize, nparts: usize) -> usize {
+    n.div_ceil(tilth_dem::bodies::LOAD_CHUNK) * nparts
 }
 
 /// One candidate's history in the serde form of `tilth_dem::bodies` `Candidate` (what

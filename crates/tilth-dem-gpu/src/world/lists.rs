@@ -24,7 +24,7 @@ use crate::error::GpuError;
 
 /// Threads per workgroup and entries per block of the scans and the box reduction (fixed:
 /// integer sums and min/max are exact, so they need not follow the step's workgroup size).
-const SCAN_BLOCK: usize = 1024;
+pub(super) const SCAN_BLOCK: usize = 1024;
 /// Flag bits of the build (besides the step's).
 const FLAG_BAD: u32 = 4;
 const FLAG_FAR: u32 = 8;
@@ -272,16 +272,21 @@ pub(super) const RW: wgpu::BufferUsages = wgpu::BufferUsages::STORAGE
     .union(wgpu::BufferUsages::COPY_DST)
     .union(wgpu::BufferUsages::COPY_SRC);
 
-/// Workgroups of a fixed-size (SCAN_BLOCK entries) kernel over `len` entries.
-fn blocks(len: usize) -> Result<u32, GpuError> {
+/// Workgroups of a fixed-size (SCAN_BLOCK entries) kernel over `len` entries of a `build`
+/// (e.g. "neighbour build", "tool candidate build"), whose entries are `what`.
+pub(super) fn scan_blocks(len: usize, build: &str, what: &str) -> Result<u32, GpuError> {
     let nb = len.div_ceil(SCAN_BLOCK);
     if nb > 65_535 {
         return Err(GpuError::Input(format!(
-            "a neighbour build over {len} entries (cells or particles) is beyond the device build's range [0, {}]",
+            "a {build} over {len} entries ({what}) is beyond the device build's range [0, {}]",
             65_535 * SCAN_BLOCK
         )));
     }
     Ok(nb as u32)
+}
+
+fn blocks(len: usize) -> Result<u32, GpuError> {
+    scan_blocks(len, "neighbour build", "cells or particles")
 }
 
 impl GpuWorld {

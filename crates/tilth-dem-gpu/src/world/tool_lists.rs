@@ -47,8 +47,6 @@ const K_SCAN_SUMS: usize = 3;
 const K_SCAN_ADD: usize = 4;
 const K_FILL: usize = 5;
 const K_INDEX: usize = 6;
-/// Entries per workgroup (block) of the scans (`SCAN_BLOCK` of `shaders/scan.wgsl`).
-const SCAN_BLOCK: usize = 1024;
 /// The scanned sections of the build's counts: candidates C, near triangles T, per particle P.
 const SCAN_SECTIONS: u32 = 3;
 /// Storage buffers the build binds.
@@ -347,14 +345,9 @@ impl GpuWorld {
         // the scans: C, T (nb n entries each) and P (n) in blocks of SCAN_BLOCK, each block's
         // total after the three sections
         let scan = nb * n + 1;
-        let scan_blocks = (nb * n).div_ceil(SCAN_BLOCK).max(1);
-        if scan_blocks > 65_535 {
-            return Err(GpuError::Input(format!(
-                "a tool candidate build over {} (particle, body) entries is beyond the device build's range [0, {}]",
-                nb * n,
-                65_535 * SCAN_BLOCK
-            )));
-        }
+        let scan_blocks =
+            super::lists::scan_blocks(nb * n, "tool candidate build", "particle, body")?.max(1)
+                as usize;
         let scan_sums = 2 * scan + n + 1;
         let mut params = [
             n as u32,
